@@ -1,0 +1,36 @@
+// Small scalar helpers used across the library.
+#pragma once
+
+#include <cmath>
+
+#include "helicontrol/core/types.hpp"
+
+namespace helicontrol {
+
+template <typename S> constexpr S kPi = S(3.14159265358979323846264338327950288);
+
+/// Wraps an angle to [-pi, pi) (METHOD §5.2: `wrap` is used for every angle error).
+template <typename S> S wrap_angle(S a) {
+  using std::floor;
+  const S two_pi = S(2) * kPi<S>;
+  return a - two_pi * floor((a + kPi<S>) / two_pi);
+}
+
+/// Elementwise clamp of v to [lo, hi]; a NaN component is returned as lo (never propagated).
+template <typename S> S clamp(S v, S lo, S hi) {
+  if (!(v >= lo)) return lo;  // also catches NaN
+  return v > hi ? hi : v;
+}
+
+/// True when every coefficient is finite. Written with std::isfinite so that a build with
+/// finite-math-only assumptions is detected by the test suite (docs/safety.md).
+template <typename Derived> bool all_finite(const Eigen::MatrixBase<Derived>& m) {
+  for (Eigen::Index i = 0; i < m.size(); ++i)
+    if (!std::isfinite(m.coeff(i))) return false;
+  return true;
+}
+
+/// sign(x) with sign(0) = 0.
+template <typename S> S sign(S x) { return x > S(0) ? S(1) : (x < S(0) ? S(-1) : S(0)); }
+
+}  // namespace helicontrol

@@ -1,0 +1,25 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# Tests are grouped into a few binaries (template-heavy code compiles slowly): one per folder.
+# Each binary takes every .cpp of its folder.
+set(HELICONTROL_TEST_DATA_DIR ${CMAKE_CURRENT_SOURCE_DIR}/data)
+
+function(helicontrol_add_test_binary name folder)
+  file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${folder}/*.cpp)
+  if(NOT sources)
+    return()
+  endif()
+  add_executable(${name} ${sources})
+  target_link_libraries(${name} PRIVATE helicontrol::helicontrol helicontrol_warnings GTest::gtest_main)
+  target_compile_definitions(${name} PRIVATE HELICONTROL_TEST_DATA_DIR="${HELICONTROL_TEST_DATA_DIR}")
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
+endfunction()
+
+helicontrol_add_test_binary(test_model model)
+helicontrol_add_test_binary(test_sim sim)
+helicontrol_add_test_binary(test_environment environment)
+helicontrol_add_test_binary(test_control control)
+
+add_subdirectory(package)
