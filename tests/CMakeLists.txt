@@ -1,4 +1,5 @@
 find_package(GTest REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
 include(GoogleTest)
 
 # Tests are grouped into a few binaries (template-heavy code compiles slowly): one per folder.
@@ -11,7 +12,8 @@ function(helicontrol_add_test_binary name folder)
     return()
   endif()
   add_executable(${name} ${sources})
-  target_link_libraries(${name} PRIVATE helicontrol::helicontrol helicontrol_warnings GTest::gtest_main)
+  target_link_libraries(${name} PRIVATE helicontrol::helicontrol helicontrol_warnings GTest::gtest_main
+                        nlohmann_json::nlohmann_json)
   target_compile_definitions(${name} PRIVATE HELICONTROL_TEST_DATA_DIR="${HELICONTROL_TEST_DATA_DIR}")
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
