@@ -2,6 +2,7 @@
 #pragma once
 
 #include <cmath>
+#include <type_traits>
 
 #include "helicontrol/core/types.hpp"
 
@@ -22,11 +23,21 @@ template <typename S> S clamp(S v, S lo, S hi) {
   return v > hi ? hi : v;
 }
 
-/// True when every coefficient is finite. Written with std::isfinite so that a build with
-/// finite-math-only assumptions is detected by the test suite (docs/safety.md).
+/// True when x is finite. Arithmetic types use std::isfinite (the test suite fails if a
+/// finite-math-only build folds it away, docs/safety.md); other scalars (Eigen's AutoDiffScalar)
+/// are judged by their value.
+template <typename S> bool is_finite(const S& x) {
+  if constexpr (std::is_arithmetic_v<S>) {
+    return std::isfinite(x);
+  } else {
+    return is_finite(x.value());
+  }
+}
+
+/// True when every coefficient is finite.
 template <typename Derived> bool all_finite(const Eigen::MatrixBase<Derived>& m) {
   for (Eigen::Index i = 0; i < m.size(); ++i)
-    if (!std::isfinite(m.coeff(i))) return false;
+    if (!is_finite(m.coeff(i))) return false;
   return true;
 }
 

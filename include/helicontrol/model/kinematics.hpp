@@ -1,0 +1,81 @@
+// Euler-angle kinematics, ZYX convention (METHOD §1, §2.1).
+//
+// eta = [phi, theta, psi]; R(eta) = Rz(psi) Ry(theta) Rx(phi) maps body to NED; body rates
+// omega = W(eta) eta_dot. Each angle's sine and cosine is computed once (EulerTrig) and shared.
+#pragma once
+
+#include <cmath>
+
+#include "helicontrol/core/types.hpp"
+
+namespace helicontrol {
+
+/// Sines and cosines of the three Euler angles, computed once per evaluation.
+template <typename S> struct EulerTrig {
+  S sphi, cphi, sth, cth, spsi, cpsi;
+
+  explicit EulerTrig(const Vec3<S>& eta) {
+    using std::cos;
+    using std::sin;
+    sphi = sin(eta(0)); cphi = cos(eta(0));
+    sth = sin(eta(1));  cth = cos(eta(1));
+    spsi = sin(eta(2)); cpsi = cos(eta(2));
+  }
+};
+
+/// R(eta) = Rz(psi) Ry(theta) Rx(phi), body to NED.
+template <typename S> Mat3<S> rotation_body_to_ned(const EulerTrig<S>& t) {
+  Mat3<S> R;
+  R << t.cth * t.cpsi, t.sphi * t.sth * t.cpsi - t.cphi * t.spsi, t.cphi * t.sth * t.cpsi + t.sphi * t.spsi,
+       t.cth * t.spsi, t.sphi * t.sth * t.spsi + t.cphi * t.cpsi, t.cphi * t.sth * t.spsi - t.sphi * t.cpsi,
+       -t.sth,         t.sphi * t.cth,                            t.cphi * t.cth;
+  return R;
+}
+
+/// n = R(eta) e3, the body z axis in NED (METHOD §2.2).
+template <typename S> Vec3<S> body_z_in_ned(const EulerTrig<S>& t) {
+  return Vec3<S>(t.cphi * t.sth * t.cpsi + t.sphi * t.spsi, t.cphi * t.sth * t.spsi - t.sphi * t.cpsi,
+                 t.cphi * t.cth);
+}
+
+/// W(eta): omega = W eta_dot (METHOD §2.1).
+template <typename S> Mat3<S> euler_rate_matrix(const EulerTrig<S>& t) {
+  Mat3<S> W;
+  W << S(1), S(0), -t.sth,
+       S(0), t.cphi, t.sphi * t.cth,
+       S(0), -t.sphi, t.cphi * t.cth;
+  return W;
+}
+
+/// W(eta)^-1 in closed form; valid for cos(theta) != 0 (callers check the domain first).
+template <typename S> Mat3<S> euler_rate_matrix_inverse(const EulerTrig<S>& t) {
+  const S inv_c = S(1) / t.cth;
+  const S tan_th = t.sth * inv_c;
+  Mat3<S> Wi;
+  Wi << S(1), t.sphi * tan_th, t.cphi * tan_th,
+        S(0), t.cphi, -t.sphi,
+        S(0), t.sphi * inv_c, t.cphi * inv_c;
+  return Wi;
+}
+
+/// d/dt(W) eta_dot (METHOD §2.1).
+template <typename S> Vec3<S> euler_rate_matrix_dot_times_rate(const EulerTrig<S>& t, const Vec3<S>& eta_dot) {
+  const S dphi = eta_dot(0), dth = eta_dot(1), dpsi = eta_dot(2);
+  return Vec3<S>(-t.cth * dth * dpsi,
+                 -t.sphi * dphi * dth + (t.cphi * t.cth * dphi - t.sphi * t.sth * dth) * dpsi,
+                 -t.cphi * dphi * dth - (t.sphi * t.cth * dphi + t.cphi * t.sth * dth) * dpsi);
+}
+
+/// Euler-angle accelerations of a rigid body with principal inertia J = diag(inertia) under body
+/// moment tau: eta_ddot = W^-1 [ J^-1 (tau - omega x J omega) - Wdot eta_dot ] (METHOD §2.1).
+/// Shared by the control model and the truth plant.
+template <typename S>
+Vec3<S> euler_acceleration(const EulerTrig<S>& t, const Mat3<S>& W_inv, const Vec3<S>& inertia,
+                           const Vec3<S>& eta_dot, const Vec3<S>& tau) {
+  const Vec3<S> omega = euler_rate_matrix(t) * eta_dot;
+  const Vec3<S> J_omega = inertia.cwiseProduct(omega);
+  const Vec3<S> omega_dot = (tau - omega.cross(J_omega)).cwiseQuotient(inertia);
+  return W_inv * (omega_dot - euler_rate_matrix_dot_times_rate(t, eta_dot));
+}
+
+}  // namespace helicontrol
