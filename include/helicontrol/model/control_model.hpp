@@ -11,6 +11,8 @@
 
 #include <cmath>
 
+#include <Eigen/LU>
+
 #include "helicontrol/core/math.hpp"
 #include "helicontrol/model/kinematics.hpp"
 #include "helicontrol/model/parameters.hpp"

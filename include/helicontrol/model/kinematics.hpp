@@ -6,6 +6,8 @@
 
 #include <cmath>
 
+#include <Eigen/Geometry>
+
 #include "helicontrol/core/types.hpp"
 
 namespace helicontrol {
