@@ -23,5 +23,6 @@ helicontrol_add_test_binary(test_model model)
 helicontrol_add_test_binary(test_sim sim)
 helicontrol_add_test_binary(test_environment environment)
 helicontrol_add_test_binary(test_control control)
+helicontrol_add_test_binary(test_estimate estimate)
 
 add_subdirectory(package)
