@@ -1,1 +1,5 @@
-
+# Each example is one small program writing a CSV log; scripts/plot_flight.sh draws it.
+foreach(example open_loop_trim)
+  add_executable(${example} ${example}.cpp)
+  target_link_libraries(${example} PRIVATE helicontrol::helicontrol helicontrol_warnings)
+endforeach()
