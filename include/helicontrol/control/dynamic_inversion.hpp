@@ -1,0 +1,110 @@
+// Dynamic inversion (DI) as fast input dynamics (paper eqs. (8), (11), output-feedback form (15);
+// METHOD §5.2): the DI state u follows
+//
+//     E u_dot = -A_u^T F(u),      A_u = dF/du,
+//
+// which drives the optimality residual F (eqs. (5), (9)) to zero. E = eps3 I for the rotational
+// DI, E = E2 = diag(eps2_z, eps2_xy, eps2_xy) for the translational DI (METHOD §5.2 [R]).
+//
+// The discrete update is a policy (METHOD §5.2, "Discretisation pitfall"):
+//   kExplicitEuler      du = -T E^-1 A_u^T F(u_k)                 the paper, literally; stable only
+//                       if lambda_max(T E^-1 A_u^T A_u) < 2 (about 1425 for the rotational DI)
+//   kSemiImplicit       du = -T (E + T A_u^T A_u)^-1 A_u^T F(u_k)   default: the linearised flow is
+//                       stable for every T, tends to the continuous flow as T -> 0, and becomes a
+//                       Gauss-Newton step when T A_u^T A_u >> E
+//   kSubsteppedEuler    n explicit Euler substeps of T/n, re-evaluating F and A_u each time
+//   kExplicitOnFiltered u_k+1 = C_k - T E^-1 A_u^T F(C_k), evaluated at the filtered command C
+//                       (a reading of the missing eq. (35); kept as a guess, see docs)
+// After the update the DI state is clamped to its box (also the anti-windup).
+#pragma once
+
+#include <Eigen/Cholesky>
+
+#include "helicontrol/core/math.hpp"
+#include "helicontrol/model/control_model.hpp"
+
+namespace helicontrol {
+
+enum class DiUpdate : unsigned char { kExplicitEuler, kSemiImplicit, kSubsteppedEuler, kExplicitOnFiltered };
+
+inline const char* to_string(DiUpdate u) {
+  switch (u) {
+    case DiUpdate::kExplicitEuler: return "explicit-euler";
+    case DiUpdate::kSemiImplicit: return "semi-implicit";
+    case DiUpdate::kSubsteppedEuler: return "substepped-euler";
+    case DiUpdate::kExplicitOnFiltered: return "explicit-on-filtered";
+  }
+  return "unknown";
+}
+
+/// A box lo <= u <= hi for the DI state.
+template <typename S> struct InputBox {
+  Vec3<S> lo, hi;
+  Vec3<S> clamp(const Vec3<S>& u) const noexcept {
+    Vec3<S> c;
+    for (int i = 0; i < 3; ++i) c(i) = helicontrol::clamp(u(i), lo(i), hi(i));
+    return c;
+  }
+};
+
+/// The increment of one DI tick for a residual F(u) and its Jacobian A_u at the evaluation point,
+/// for the explicit and semi-implicit policies (E is diagonal, given by its diagonal).
+template <typename S>
+Vec3<S> di_increment(DiUpdate policy, const Vec3<S>& E, const Vec3<S>& F, const Mat3<S>& A_u, S T) noexcept {
+  const Vec3<S> g = A_u.transpose() * F;  // gradient of |F|^2 / 2
+  if (policy == DiUpdate::kSemiImplicit) {
+    Mat3<S> H = T * (A_u.transpose() * A_u);
+    H.diagonal() += E;
+    return -T * H.llt().solve(g);  // E + T A^T A is symmetric positive definite
+  }
+  return -T * g.cwiseQuotient(E);
+}
+
+/// One DI tick. `evaluate(u, &F, &A_u)` returns false when the model refuses u (the DI state is then
+/// left unchanged). `filtered` is the low-pass output C_k (used by kExplicitOnFiltered).
+/// Returns true when the update was applied.
+template <typename S, typename Evaluate>
+bool di_update(DiUpdate policy, int substeps, const Vec3<S>& E, S T, const InputBox<S>& box,
+               const Vec3<S>& filtered, Evaluate&& evaluate, Vec3<S>* u, Vec3<S>* residual) noexcept {
+  Vec3<S> F;
+  Mat3<S> A;
+  switch (policy) {
+    case DiUpdate::kExplicitEuler:
+    case DiUpdate::kSemiImplicit: {
+      if (!evaluate(*u, &F, &A)) return false;
+      *residual = F;
+      *u = box.clamp(*u + di_increment(policy, E, F, A, T));
+      return true;
+    }
+    case DiUpdate::kSubsteppedEuler: {
+      const int n = substeps < 1 ? 1 : substeps;
+      const S h = T / S(n);
+      Vec3<S> v = *u;
+      for (int i = 0; i < n; ++i) {
+        if (!evaluate(v, &F, &A)) return false;
+        if (i == 0) *residual = F;
+        v = box.clamp(v + di_increment(DiUpdate::kExplicitEuler, E, F, A, h));
+      }
+      *u = v;
+      return true;
+    }
+    case DiUpdate::kExplicitOnFiltered: {
+      if (!evaluate(filtered, &F, &A)) return false;
+      *residual = F;
+      *u = box.clamp(filtered + di_increment(DiUpdate::kExplicitEuler, E, F, A, T));
+      return true;
+    }
+  }
+  return false;
+}
+
+/// lambda_max(T E^-1 A_u^T A_u): forward Euler of the DI is stable near a solution iff < 2
+/// (METHOD §5.2).
+template <typename S> S explicit_di_stiffness(const Vec3<S>& E, const Mat3<S>& A_u, S T) {
+  const Vec3<S> s = E.cwiseSqrt().cwiseInverse();
+  // Similar to the symmetric E^-1/2 A^T A E^-1/2, whose eigenvalues are real and non-negative.
+  const Mat3<S> M = s.asDiagonal() * (A_u.transpose() * A_u) * s.asDiagonal();
+  return T * Eigen::SelfAdjointEigenSolver<Mat3<S>>(M, Eigen::EigenvaluesOnly).eigenvalues().maxCoeff();
+}
+
+}  // namespace helicontrol
