@@ -1,0 +1,171 @@
+// Seeded pseudo-random numbers for the simulator (docs/environment.md, "Random numbers").
+//
+// One run has one 64-bit seed. Every consumer of randomness (wind, sensors, plant perturbation,
+// ...) draws from its own stream `Rng::stream(run_seed, id)`, so changing how many numbers one part
+// draws never shifts the numbers another part sees.
+//
+// Generator: xoshiro256** (Blackman & Vigna), state seeded through SplitMix64. Normal deviates:
+// Marsaglia's polar method with the second value cached. The logarithm it needs is computed here
+// from IEEE-754 basic operations only (`detail::portable_log`), and the square root is correctly
+// rounded by IEEE-754, so a seed gives the same numbers with every compiler and standard library.
+// Bit-identical results across CPU architectures additionally need the compiler not to contract
+// a*b+c into fused multiply-adds (-ffp-contract=off; GCC contracts by default on AArch64).
+//
+// Nothing here uses std::random_device or the standard distributions (docs/conventions.md).
+// All members are noexcept, allocate nothing and do no I/O.
+#pragma once
+
+#include <cmath>
+#include <cstdint>
+#include <limits>
+
+namespace helicontrol {
+
+namespace detail {
+
+/// SplitMix64 output function: a bijective mix of a 64-bit word.
+constexpr std::uint64_t splitmix64_mix(std::uint64_t z) noexcept {
+  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
+  z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
+  return z ^ (z >> 31);
+}
+
+/// Weyl increment of SplitMix64 (2^64 / golden ratio, odd).
+constexpr std::uint64_t kSplitMix64Gamma = 0x9e3779b97f4a7c15ULL;
+
+constexpr std::uint64_t rotl64(std::uint64_t x, int k) noexcept {
+  return (x << k) | (x >> (64 - k));
+}
+
+/// Natural logarithm of a finite x > 0 from basic IEEE-754 operations only.
+///
+/// x = m 2^e with m in [sqrt(1/2), sqrt(2)) (std::frexp is exact); then
+/// ln m = 2 atanh(t) = 2 (t + t^3/3 + t^5/5 + ...), t = (m - 1)/(m + 1), |t| <= 0.1716, and the
+/// series is summed up to t^23 (remainder below 2^-53). Accuracy: a few ulp. Returns -inf for
+/// x == 0 and NaN for x < 0 or NaN (callers in this file never pass those).
+inline double portable_log(double x) noexcept {
+  if (!(x > 0.0)) {
+    return x == 0.0 ? -std::numeric_limits<double>::infinity()
+                    : std::numeric_limits<double>::quiet_NaN();
+  }
+  if (!(x < std::numeric_limits<double>::infinity())) return x;
+  int e = 0;
+  double m = std::frexp(x, &e);  // x = m 2^e, m in [0.5, 1)
+  constexpr double kSqrtHalf = 0.70710678118654752440;
+  if (m < kSqrtHalf) {
+    m *= 2.0;  // exact
+    e -= 1;
+  }
+  const double t = (m - 1.0) / (m + 1.0);
+  const double t2 = t * t;
+  // Horner form of 1 + t2/3 + t2^2/5 + ... + t2^11/23.
+  double p = 1.0 / 23.0;
+  p = p * t2 + 1.0 / 21.0;
+  p = p * t2 + 1.0 / 19.0;
+  p = p * t2 + 1.0 / 17.0;
+  p = p * t2 + 1.0 / 15.0;
+  p = p * t2 + 1.0 / 13.0;
+  p = p * t2 + 1.0 / 11.0;
+  p = p * t2 + 1.0 / 9.0;
+  p = p * t2 + 1.0 / 7.0;
+  p = p * t2 + 1.0 / 5.0;
+  p = p * t2 + 1.0 / 3.0;
+  p = p * t2 + 1.0;
+  // ln 2 split into a part with trailing zero bits (so e * kLn2Hi is exact for |e| < 2^11)
+  // and the remainder.
+  constexpr double kLn2Hi = 6.93147180369123816490e-01;
+  constexpr double kLn2Lo = 1.90821492927058770002e-10;
+  const double de = static_cast<double>(e);
+  return de * kLn2Hi + (de * kLn2Lo + 2.0 * t * p);
+}
+
+}  // namespace detail
+
+/// Stream identifiers of one run: part X draws from `Rng::stream(run_seed, RngStreams::kX)`.
+struct RngStreams {
+  static constexpr std::uint64_t kWind = 1;               ///< mean wind, turbulence (sim/wind.hpp)
+  static constexpr std::uint64_t kSensors = 2;            ///< sensor noise and bias walk (sim/sensors.hpp)
+  static constexpr std::uint64_t kPlantPerturbation = 3;  ///< perturbed truth-plant parameters
+  static constexpr std::uint64_t kScenario = 4;           ///< anything a scenario randomises
+};
+
+/// A seeded pseudo-random generator: xoshiro256** with a polar-method normal sampler.
+///
+/// Copying an Rng copies its whole state (including a cached normal deviate): the copy produces
+/// the same sequence as the original.
+class Rng {
+ public:
+  /// The four state words are the first four SplitMix64 outputs started at `seed` (never all
+  /// zero, which xoshiro forbids, because SplitMix64 is a bijection of a Weyl sequence).
+  explicit Rng(std::uint64_t seed) noexcept {
+    std::uint64_t x = seed;
+    for (auto& word : s_) {
+      x += detail::kSplitMix64Gamma;
+      word = detail::splitmix64_mix(x);
+    }
+  }
+
+  /// Independent stream `stream_id` of the run seeded with `seed`. The pair is hashed into one
+  /// 64-bit seed (for a fixed stream_id the map seed -> stream is one-to-one); distinct pairs give
+  /// unrelated starting points in the 2^256 - 1 period, so streams do not overlap in practice.
+  static Rng stream(std::uint64_t seed, std::uint64_t stream_id) noexcept {
+    constexpr std::uint64_t kStreamSalt = 0xd1b54a32d192ed03ULL;
+    return Rng(detail::splitmix64_mix(seed ^ detail::splitmix64_mix(stream_id + kStreamSalt)));
+  }
+
+  /// A child generator: draws one word w from this generator and returns stream(w, stream_id).
+  /// Advances this generator by exactly one next_u64().
+  Rng split(std::uint64_t stream_id) noexcept { return stream(next_u64(), stream_id); }
+
+  /// Next 64 uniformly distributed bits (xoshiro256**).
+  std::uint64_t next_u64() noexcept {
+    const std::uint64_t result = detail::rotl64(s_[1] * 5, 7) * 9;
+    const std::uint64_t t = s_[1] << 17;
+    s_[2] ^= s_[0];
+    s_[3] ^= s_[1];
+    s_[1] ^= s_[2];
+    s_[0] ^= s_[3];
+    s_[2] ^= t;
+    s_[3] = detail::rotl64(s_[3], 45);
+    return result;
+  }
+
+  /// Uniform on [0, 1): the top 53 bits of next_u64() times 2^-53 (every value exact).
+  double uniform() noexcept {
+    return static_cast<double>(next_u64() >> 11) * (1.0 / 9007199254740992.0);
+  }
+
+  /// Uniform on [lo, hi).
+  double uniform(double lo, double hi) noexcept { return lo + (hi - lo) * uniform(); }
+
+  /// Standard normal deviate (mean 0, variance 1), Marsaglia polar method: draw (a, b) uniform in
+  /// the square [-1, 1)^2 until 0 < s = a^2 + b^2 < 1; then a f and b f with
+  /// f = sqrt(-2 ln s / s) are two independent N(0, 1) deviates. The second is cached and returned
+  /// by the next call.
+  double normal() noexcept {
+    if (has_cached_) {
+      has_cached_ = false;
+      return cached_;
+    }
+    double a = 0.0, b = 0.0, s = 0.0;
+    do {
+      a = 2.0 * uniform() - 1.0;
+      b = 2.0 * uniform() - 1.0;
+      s = a * a + b * b;
+    } while (!(s < 1.0 && s > 0.0));
+    const double f = std::sqrt(-2.0 * detail::portable_log(s) / s);
+    cached_ = b * f;
+    has_cached_ = true;
+    return a * f;
+  }
+
+  /// Normal deviate with the given mean and standard deviation.
+  double normal(double mean, double stddev) noexcept { return mean + stddev * normal(); }
+
+ private:
+  std::uint64_t s_[4];
+  double cached_ = 0.0;
+  bool has_cached_ = false;
+};
+
+}  // namespace helicontrol

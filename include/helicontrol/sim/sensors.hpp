@@ -1,0 +1,209 @@
+// Sensor suite sampled once per control tick (250 Hz): position, velocity, Euler angles and
+// gyro body rates (METHOD §5.3, §7; docs/environment.md, "Sensors").
+//
+// Per channel group g (position, velocity, euler, body_rate) and axis i, at sample k:
+//   m_k     = x_k + b_i + r_k + sigma_i eta_k            (eta ~ N(0, 1), white)
+//   r_{k+1} = r_k + sigma_rw,i sqrt(T) zeta_k             (bias random walk, r_0 = 0)
+//   output  = m_{k - d}                                   (delay of d ticks, 0 <= d <= kMaxSensorDelayTicks)
+// For euler, psi of m_k is wrapped to [-pi, pi). The delay keeps the measurement as it was taken
+// (a transport delay): a delayed sensor outputs exactly what the undelayed one gave d ticks
+// earlier. The ring buffer is filled with the first measurement after reset(), so during the
+// first d ticks the output is that first measurement.
+//
+// Random numbers: each sample() draws exactly one word w from the caller's Rng (the sensors'
+// stream of the run, e.g. Rng::stream(run_seed, RngStreams::kSensors)); group g then draws its
+// 3 noise and 3 walk normals from its own stream Rng::stream(w, g). So the draws of one group
+// never depend on another group's settings, and none depends on any setting at all.
+#pragma once
+
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+
+#include "helicontrol/core/config_error.hpp"
+#include "helicontrol/core/math.hpp"
+#include "helicontrol/core/types.hpp"
+#include "helicontrol/sim/measurement.hpp"
+#include "helicontrol/sim/random.hpp"
+
+namespace helicontrol {
+
+/// Largest supported sensor delay, ticks (ring buffer capacity kMaxSensorDelayTicks + 1).
+constexpr int kMaxSensorDelayTicks = 8;
+
+/// Channel groups; the value is also the group's sub-stream id.
+enum class SensorGroup : int { kPosition = 0, kVelocity = 1, kEuler = 2, kBodyRate = 3 };
+constexpr int kNumSensorGroups = 4;
+
+/// Error model of one channel group, in the group's unit u (m, m/s, rad or rad/s).
+template <typename S> struct SensorChannelParameters {
+  Vec3<S> noise_sigma = Vec3<S>::Zero();      ///< white-noise standard deviation per axis, u, >= 0
+  Vec3<S> bias = Vec3<S>::Zero();             ///< constant bias per axis, u, finite
+  Vec3<S> bias_walk_sigma = Vec3<S>::Zero();  ///< bias random-walk intensity per axis, u/sqrt(s), >= 0
+  int delay_ticks = 0;                        ///< delay, ticks, 0..kMaxSensorDelayTicks
+
+  ConfigError validate(const char* prefix) const {
+    char f[96];
+    ConfigCheck c;
+    for (int i = 0; i < 3; ++i) {
+      std::snprintf(f, sizeof f, "%s.noise_sigma[%d]", prefix, i);
+      c.non_negative(f, noise_sigma(i));
+    }
+    for (int i = 0; i < 3; ++i) {
+      std::snprintf(f, sizeof f, "%s.bias[%d]", prefix, i);
+      c.finite(f, bias(i));
+    }
+    for (int i = 0; i < 3; ++i) {
+      std::snprintf(f, sizeof f, "%s.bias_walk_sigma[%d]", prefix, i);
+      c.non_negative(f, bias_walk_sigma(i));
+    }
+    std::snprintf(f, sizeof f, "%s.delay_ticks", prefix);
+    c.in_range(f, delay_ticks, 0, kMaxSensorDelayTicks);
+    return c.result();
+  }
+};
+
+/// Parameters of the sensor suite.
+template <typename S> struct SensorParameters {
+  S sample_period_s = S(0.004);              ///< T, s, > 0 (250 Hz); scales the bias walk
+  SensorChannelParameters<S> position;       ///< position, m (NED)
+  SensorChannelParameters<S> velocity;       ///< velocity, m/s (NED)
+  SensorChannelParameters<S> euler;          ///< [phi, theta, psi], rad
+  SensorChannelParameters<S> body_rate;      ///< gyro [p, q, r], rad/s
+
+  /// Perfect sensors: no noise, no bias, no delay.
+  static SensorParameters ideal() { return SensorParameters(); }
+
+  /// Default error levels of a small helicopter with a Pixhawk-class autopilot and an external
+  /// position/velocity source (estimates, not identified values; docs/environment.md):
+  /// position 0.02 m (0.03 m down), velocity 0.03 m/s, angles 0.003 rad (0.005 rad yaw) with
+  /// biases [0.002, -0.002, 0] rad, gyro 0.01 rad/s with biases [0.003, -0.002, 0.001] rad/s.
+  /// No bias walk, no delay.
+  static SensorParameters nominal() {
+    SensorParameters p;
+    p.position.noise_sigma << S(0.02), S(0.02), S(0.03);
+    p.velocity.noise_sigma << S(0.03), S(0.03), S(0.03);
+    p.euler.noise_sigma << S(0.003), S(0.003), S(0.005);
+    p.euler.bias << S(0.002), S(-0.002), S(0);
+    p.body_rate.noise_sigma << S(0.01), S(0.01), S(0.01);
+    p.body_rate.bias << S(0.003), S(-0.002), S(0.001);
+    return p;
+  }
+
+  const SensorChannelParameters<S>& group(SensorGroup g) const {
+    switch (g) {
+      case SensorGroup::kPosition: return position;
+      case SensorGroup::kVelocity: return velocity;
+      case SensorGroup::kEuler: return euler;
+      case SensorGroup::kBodyRate: break;
+    }
+    return body_rate;
+  }
+
+  ConfigError validate() const {
+    ConfigCheck c;
+    c.positive("sensors.sample_period_s", sample_period_s);
+    c.merge(position.validate("sensors.position"));
+    c.merge(velocity.validate("sensors.velocity"));
+    c.merge(euler.validate("sensors.euler"));
+    c.merge(body_rate.validate("sensors.body_rate"));
+    return c.result();
+  }
+};
+
+/// What went wrong in the last sample (the output is still finite).
+enum class SensorStatus {
+  kOk,
+  kNonFiniteInput,  ///< the truth had NaN/inf: nothing advanced, the previous output returned
+};
+
+/// The sensor suite (model in the file header). Build with create(); reset() between runs.
+template <typename S> class Sensors {
+ public:
+  static Expected<Sensors> create(const SensorParameters<S>& p) {
+    const ConfigError e = p.validate();
+    if (!e.ok()) return e;
+    return Sensors(p);
+  }
+
+  /// One measurement of `truth` (see the file header). Draws one word from rng.
+  Measurement<S> sample(const TruthSample<S>& truth, Rng& rng) noexcept {
+    const std::uint64_t base = rng.next_u64();
+    if (!all_finite(truth.position) || !all_finite(truth.velocity) || !all_finite(truth.euler) ||
+        !all_finite(truth.body_rate)) {
+      status_ = SensorStatus::kNonFiniteInput;
+      return last_;
+    }
+    status_ = SensorStatus::kOk;
+    last_.position = channel(SensorGroup::kPosition, truth.position, base, false);
+    last_.velocity = channel(SensorGroup::kVelocity, truth.velocity, base, false);
+    last_.euler = channel(SensorGroup::kEuler, truth.euler, base, true);
+    last_.body_rate = channel(SensorGroup::kBodyRate, truth.body_rate, base, false);
+    return last_;
+  }
+
+  /// Forgets the history: bias walks back to 0, delay buffers empty, output zero.
+  void reset() noexcept {
+    for (auto& st : state_) {
+      st.walk.setZero();
+      st.head = 0;
+      st.primed = false;
+      for (auto& v : st.ring) v.setZero();
+    }
+    last_ = Measurement<S>();
+    status_ = SensorStatus::kOk;
+  }
+
+  /// Current total bias of a group (constant bias + random walk), in the group's unit.
+  Vec3<S> bias(SensorGroup g) const {
+    return p_.group(g).bias + state_[static_cast<std::size_t>(g)].walk;
+  }
+  const Measurement<S>& last() const { return last_; }
+  SensorStatus status() const { return status_; }
+  const SensorParameters<S>& parameters() const { return p_; }
+
+ private:
+  static constexpr int kCapacity = kMaxSensorDelayTicks + 1;
+
+  struct ChannelState {
+    std::array<Vec3<S>, kCapacity> ring;
+    int head = 0;
+    bool primed = false;
+    Vec3<S> walk = Vec3<S>::Zero();
+  };
+
+  explicit Sensors(const SensorParameters<S>& p) : p_(p) { reset(); }
+
+  Vec3<S> channel(SensorGroup g, const Vec3<S>& x, std::uint64_t base, bool wrap_yaw) noexcept {
+    using std::sqrt;
+    const SensorChannelParameters<S>& cp = p_.group(g);
+    ChannelState& st = state_[static_cast<std::size_t>(g)];
+    Rng rng = Rng::stream(base, static_cast<std::uint64_t>(g));
+    Vec3<S> eta, zeta;
+    for (int i = 0; i < 3; ++i) eta(i) = S(rng.normal());
+    for (int i = 0; i < 3; ++i) zeta(i) = S(rng.normal());
+
+    Vec3<S> m = x + cp.bias + st.walk + cp.noise_sigma.cwiseProduct(eta);
+    if (wrap_yaw) m(2) = wrap_angle(m(2));
+    st.walk += sqrt(p_.sample_period_s) * cp.bias_walk_sigma.cwiseProduct(zeta);
+
+    if (!st.primed) {
+      for (auto& v : st.ring) v = m;
+      st.primed = true;
+      st.head = 0;
+    } else {
+      st.head = (st.head + 1) % kCapacity;
+      st.ring[static_cast<std::size_t>(st.head)] = m;
+    }
+    const int idx = (st.head - cp.delay_ticks + kCapacity) % kCapacity;
+    return st.ring[static_cast<std::size_t>(idx)];
+  }
+
+  SensorParameters<S> p_;
+  std::array<ChannelState, kNumSensorGroups> state_{};
+  Measurement<S> last_;
+  SensorStatus status_ = SensorStatus::kOk;
+};
+
+}  // namespace helicontrol
