@@ -3,7 +3,7 @@
 # Usage: scripts/main_job.sh [build-dir]
 set -euo pipefail
 cd "$(dirname "$0")/.."
-build=${1:-build}
+build=${1:-build-main}
 bash scripts/install_deps.sh gnuplot-nox
 cmake -S . -B "$build" -DCMAKE_BUILD_TYPE=Release -DHELICONTROL_BUILD_TESTS=OFF
 cmake --build "$build" -j "$(nproc)"

@@ -8,7 +8,8 @@
 //
 // The discrete update is a policy (METHOD §5.2, "Discretisation pitfall"):
 //   kExplicitEuler      du = -T E^-1 A_u^T F(u_k)                 the paper, literally; stable only
-//                       if lambda_max(T E^-1 A_u^T A_u) < 2 (about 1425 for the rotational DI)
+//                       if lambda_max(T E^-1 A_u^T A_u) < 2 (about 1425 for the rotational DI;
+//                       di_time_constants(...).euler_number(T) in control/time_scale.hpp)
 //   kSemiImplicit       du = -T (E + T A_u^T A_u)^-1 A_u^T F(u_k)   default: the linearised flow is
 //                       stable for every T, tends to the continuous flow as T -> 0, and becomes a
 //                       Gauss-Newton step when T A_u^T A_u >> E
@@ -96,15 +97,6 @@ bool di_update(DiUpdate policy, int substeps, const Vec3<S>& E, S T, const Input
     }
   }
   return false;
-}
-
-/// lambda_max(T E^-1 A_u^T A_u): forward Euler of the DI is stable near a solution iff < 2
-/// (METHOD §5.2).
-template <typename S> S explicit_di_stiffness(const Vec3<S>& E, const Mat3<S>& A_u, S T) {
-  const Vec3<S> s = E.cwiseSqrt().cwiseInverse();
-  // Similar to the symmetric E^-1/2 A^T A E^-1/2, whose eigenvalues are real and non-negative.
-  const Mat3<S> M = s.asDiagonal() * (A_u.transpose() * A_u) * s.asDiagonal();
-  return T * Eigen::SelfAdjointEigenSolver<Mat3<S>>(M, Eigen::EigenvaluesOnly).eigenvalues().maxCoeff();
 }
 
 }  // namespace helicontrol

@@ -1,0 +1,372 @@
+// DI-ENMPC: explicit NMPC with nonaffine dynamic inversion and an extended high-gain observer,
+// in the multi-time-scale structure of the paper (METHOD §5; docs/di_enmpc.md).
+//
+//   translation (ENMPC, horizon eps_t)  ->  translational DI (E2)  ->  [T_m, phi_d, theta_d]
+//   rotation    (ENMPC, horizon eps_r)  ->  rotational DI (eps3)   ->  [T_t, a1s, b1s]
+//   EHGO (eps4): velocities, Euler rates and the lumped disturbances sigma_chi, sigma_Theta
+//
+// One tick, in order (METHOD §5.2 "One tick"; estimates are those of tick k-1):
+//   0. measured Euler rates vartheta = W(eta_meas)^-1 omega_meas; a non-finite measurement or an
+//      attitude outside the domain is rejected: the last command is held, no state changes
+//   1. v_hat, eta_dot_hat, sigma_hat_chi, sigma_hat_Theta saturated                          (16)
+//   2. F_T,r = -k_p (p - p_r) - k_v (v_hat - p_r') + p_r''                                  (7)
+//      F_chi = F_T(psi_meas, u_t) + sigma_hat_chi,s - F_T,r;  u_t <- DI update, clamped      (15)
+//   3. C_t <- C_t + alpha_t (sat(u_t) - C_t)                                                 (36)
+//   4. F_R,r with phi_d = C_t,2, theta_d = C_t,3 (and psi_r)                                 (7)
+//      F_Theta = F_R(eta_meas, eta_dot_hat, u_r, C_t,1) + sigma_hat_Theta,s - F_R,r;
+//      u_r <- DI update, clamped                                                            (15)
+//   5. C_r <- C_r + alpha_r (sat(u_r) - C_r)                                                 (36)
+//   6. apply [C_t,1, C_r] over [kT, (k+1)T)
+//   7. EHGO step with y_k and the applied inputs C_t, C_r                                    (34)
+//
+// No allocation, exception or I/O in step(); every output is finite and inside the box.
+#pragma once
+
+#include <cmath>
+#include <cstdint>
+
+#include "helicontrol/control/controller.hpp"
+#include "helicontrol/control/dynamic_inversion.hpp"
+#include "helicontrol/control/enmpc_gains.hpp"
+#include "helicontrol/control/time_scale.hpp"
+#include "helicontrol/estimate/high_gain_observer.hpp"
+#include "helicontrol/filter/low_pass.hpp"
+#include "helicontrol/filter/saturation.hpp"
+#include "helicontrol/model/control_model.hpp"
+
+namespace helicontrol {
+
+/// The psi row of F_R,r (METHOD §5.2): eq. (7) keeps the reference derivatives; (8)/(15) print
+/// -k1 (psi - psi_r) - k2 psi_dot (equal for constant psi_r).
+enum class YawReferenceRow : unsigned char { kWithReferenceDerivatives, kPrinted };
+
+/// Status bits of DiEnmpcController::step.
+struct DiEnmpcStatus {
+  static constexpr std::uint32_t kMeasurementRejected = 1u << 0;  ///< non-finite or outside the domain
+  static constexpr std::uint32_t kTranslationalRefused = 1u << 1; ///< model refused the DI point
+  static constexpr std::uint32_t kRotationalRefused = 1u << 2;
+  static constexpr std::uint32_t kTranslationalOnLimit = 1u << 3; ///< some u_t element on its box
+  static constexpr std::uint32_t kRotationalOnLimit = 1u << 4;
+  static constexpr std::uint32_t kObserverHeld = 1u << 5;         ///< EHGO refused its inputs
+};
+
+template <typename S> struct DiEnmpcParameters {
+  HelicopterParameters<S> model = HelicopterParameters<S>::nominal();  ///< nominal control model
+  S T = S(0.004);          ///< sampling period, s (250 Hz)
+  S eps_t = S(1.5);        ///< translational ENMPC horizon, s (eq. 37)
+  S eps_r = S(0.275);      ///< rotational ENMPC horizon, s (eq. 37)
+  S eps2_z = S(0.1);       ///< translational DI, T_m row (eq. 38)
+  S eps2_xy = S(0.25);     ///< translational DI, phi_d and theta_d rows (eq. 38)
+  S eps3 = S(0.1);         ///< rotational DI (eq. 38)
+  EhgoGains<S> observer = EhgoGains<S>::paper();  ///< EHGO gains, eps4 and the (16) levels (eq. 37)
+  Vec3<S> alpha_t = Vec3<S>(S(0.15), S(0.15), S(0.95));  ///< low-pass of u_t (eq. 36, 38)
+  Vec3<S> alpha_r = Vec3<S>(S(0.02), S(0.02), S(0.02));  ///< low-pass of u_r (eq. 36, 38)
+  Vec3<S> M_t = Vec3<S>(S(18), S(0.5), S(0.5));          ///< limits of [T_m (N), phi_d, theta_d (rad)]
+  Vec3<S> M_r = Vec3<S>(S(5), S(kPi<double> / 6), S(kPi<double> / 6));  ///< limits of [T_t (N), a1s, b1s (rad)]
+  S T_min_fraction = S(0.2);   ///< thrust floor T_min = fraction * m g in every inversion (METHOD §2.2)
+  DiUpdate translational_update = DiUpdate::kSemiImplicit;
+  DiUpdate rotational_update = DiUpdate::kSemiImplicit;
+  int di_substeps = 10;        ///< substeps of kSubsteppedEuler
+  YawReferenceRow yaw_row = YawReferenceRow::kWithReferenceDerivatives;
+  S eps_star = S(0.1);         ///< bound of the time-scale warnings (eq. 26)
+  /// Build even if an explicit DI update is unstable at T (only for the literal paper preset,
+  /// kept to show the failure).
+  bool allow_unstable_di = false;
+
+  /// eqs. (37)-(38) exactly, with the paper's explicit-Euler DI (unstable at 250 Hz: METHOD §5.2).
+  static DiEnmpcParameters paper() {
+    DiEnmpcParameters p;
+    p.translational_update = DiUpdate::kExplicitEuler;
+    p.rotational_update = DiUpdate::kExplicitEuler;
+    p.allow_unstable_di = true;
+    return p;
+  }
+  /// As printed, but semi-implicit DI and alpha_r = 0.1 (METHOD §5.6).
+  static DiEnmpcParameters paper_fixed() {
+    DiEnmpcParameters p;
+    p.alpha_r = Vec3<S>::Constant(S(0.1));
+    return p;
+  }
+
+  Vec3<S> E2() const { return eps2_from_z_xy(eps2_z, eps2_xy); }
+  Vec3<S> E3() const { return Vec3<S>::Constant(eps3); }
+  S T_min() const { return T_min_fraction * model.m * model.g; }
+
+  TimeScaleParams<S> time_scales() const {
+    TimeScaleParams<S> ts;
+    ts.eps_t = eps_t;
+    ts.eps_r = eps_r;
+    ts.eps2 = E2();
+    ts.eps3 = eps3;
+    ts.eps4 = observer.eps4;
+    ts.eps_star = eps_star;
+    return ts;
+  }
+
+  ConfigError validate() const;
+};
+
+/// The DI-ENMPC controller for one aircraft. Build with create(); reset() before the first step.
+template <typename S> class DiEnmpcController final : public Controller<S> {
+ public:
+  static constexpr int kDiagnosticCount = 22;
+
+  static Expected<DiEnmpcController> create(const DiEnmpcParameters<S>& p) {
+    const ConfigError e = p.validate();
+    if (!e.ok()) return e;
+    auto observer = HighGainObserver<S>::create(p.observer, p.T);
+    if (!observer.ok()) return observer.error();
+    return DiEnmpcController(p, observer.value());
+  }
+
+  const DiEnmpcParameters<S>& parameters() const noexcept { return p_; }
+  /// The time-scale report of (26) (warnings: report().warnings()).
+  TimeScaleReport<S> time_scale_report() const { return check_time_scales(p_.time_scales()).value(); }
+  const HighGainObserver<S>& observer() const noexcept { return observer_; }
+  const Vec3<S>& translational_state() const noexcept { return u_t_; }  ///< DI state u_t
+  const Vec3<S>& rotational_state() const noexcept { return u_r_; }     ///< DI state u_r
+  const Vec3<S>& translational_applied() const noexcept { return C_t_.value(); }
+  const Vec3<S>& rotational_applied() const noexcept { return C_r_.value(); }
+
+  void reset(const Measurement<S>& y0) noexcept override {
+    u_t_ = Vec3<S>(p_.model.m * p_.model.g, S(0), S(0));
+    u_r_ = trim_u_r_;
+    C_t_.reset(u_t_);
+    C_r_.reset(u_r_);
+    Vec3<S> rates;
+    if (measured_euler_rates(p_.model, y0.euler, y0.body_rate, &rates) == ModelStatus::kOk)
+      observer_.reset(y0.velocity, rates);
+    else
+      observer_.reset(all_finite(y0.velocity) ? y0.velocity : Vec3<S>::Zero(), Vec3<S>::Zero());
+    last_ = ControlCommand<S>();
+    last_.commanded = Vec4<S>(u_t_(0), u_r_(0), u_r_(1), u_r_(2));
+    last_.saturated = last_.commanded;
+    F_chi_.setZero();
+    F_theta_.setZero();
+    write_command(&last_, 0);
+  }
+
+  void step(const Measurement<S>& y, const Reference<S>& r, ControlCommand<S>* out) noexcept override {
+    // 0. Measured Euler rates; reject bad measurements (state untouched, last command held).
+    Vec3<S> rates_meas;
+    const bool finite = all_finite(y.position) && all_finite(y.velocity) && all_finite(y.euler) &&
+                        all_finite(y.body_rate) && all_finite(r.position) && all_finite(r.velocity) &&
+                        all_finite(r.acceleration) && is_finite(r.yaw) && is_finite(r.yaw_rate) &&
+                        is_finite(r.yaw_acceleration);
+    if (!finite || !attitude_in_domain(p_.model, y.euler(0), y.euler(1)) ||
+        measured_euler_rates(p_.model, y.euler, y.body_rate, &rates_meas) != ModelStatus::kOk) {
+      *out = last_;
+      out->status = DiEnmpcStatus::kMeasurementRejected;
+      return;
+    }
+    std::uint32_t status = 0;
+
+    // 1. Saturated estimates of tick k-1 (eq. 16).
+    const Vec3<S> v_hat = observer_.velocity_s();
+    const Vec3<S> eta_dot_hat = observer_.euler_rate_s();
+    const Vec3<S> sigma_chi = observer_.sigma_chi_s();
+    const Vec3<S> sigma_theta = observer_.sigma_theta_s();
+    const S psi = y.euler(2);
+
+    // 2. Translational ENMPC reference (eqs. 6-7) and DI (eqs. 11, 15).
+    const Vec3<S> F_T_ref = -k_p_ * (y.position - r.position) - k_v_ * (v_hat - r.velocity) + r.acceleration;
+    const auto eval_t = [&](const Vec3<S>& u, Vec3<S>* F, Mat3<S>* A) {
+      Vec3<S> F_T;
+      if (translational_dynamics(p_.model, psi, u, &F_T, A) == ModelStatus::kNonFinite) return false;
+      *F = F_T + sigma_chi - F_T_ref;
+      return true;
+    };
+    if (!di_update(p_.translational_update, p_.di_substeps, E2_, p_.T, box_t_, C_t_.value(), eval_t, &u_t_,
+                   &F_chi_))
+      status |= DiEnmpcStatus::kTranslationalRefused;
+    const SaturationResult<S, 3> u_t_s = sat_t_.apply(u_t_);
+    if (on_limit(u_t_, box_t_)) status |= DiEnmpcStatus::kTranslationalOnLimit;
+
+    // 3. Low-pass of u_t (eq. 36).
+    C_t_.update(u_t_s.value);
+    const Vec3<S>& C_t = C_t_.value();
+
+    // 4. Rotational ENMPC reference (eqs. 6-7; attitude references from the filtered u_t) and DI.
+    const Vec3<S> eta = y.euler;
+    Vec3<S> F_R_ref;
+    F_R_ref(0) = -k1_r_ * (eta(0) - C_t(1)) - k2_r_ * eta_dot_hat(0);
+    F_R_ref(1) = -k1_r_ * (eta(1) - C_t(2)) - k2_r_ * eta_dot_hat(1);
+    const S e_psi = wrap_angle(eta(2) - r.yaw);
+    F_R_ref(2) = p_.yaw_row == YawReferenceRow::kWithReferenceDerivatives
+                     ? -k1_r_ * e_psi - k2_r_ * (eta_dot_hat(2) - r.yaw_rate) + r.yaw_acceleration
+                     : -k1_r_ * e_psi - k2_r_ * eta_dot_hat(2);
+    const RotationalState<S> Theta_e = make_rotational_state(eta, eta_dot_hat);
+    const S T_m_applied = C_t(0);
+    const auto eval_r = [&](const Vec3<S>& u, Vec3<S>* F, Mat3<S>* A) {
+      Vec3<S> F_R;
+      if (rotational_dynamics(p_.model, Theta_e, u, T_m_applied, &F_R, A) != ModelStatus::kOk) return false;
+      *F = F_R + sigma_theta - F_R_ref;
+      return true;
+    };
+    if (!di_update(p_.rotational_update, p_.di_substeps, E3_, p_.T, box_r_, C_r_.value(), eval_r, &u_r_,
+                   &F_theta_))
+      status |= DiEnmpcStatus::kRotationalRefused;
+    const SaturationResult<S, 3> u_r_s = sat_r_.apply(u_r_);
+    if (on_limit(u_r_, box_r_)) status |= DiEnmpcStatus::kRotationalOnLimit;
+
+    // 5. Low-pass of u_r (eq. 36).
+    C_r_.update(u_r_s.value);
+
+    // 6. The applied command, with every stage for the log.
+    out->commanded = Vec4<S>(u_t_(0), u_r_(0), u_r_(1), u_r_(2));
+    out->saturated = Vec4<S>(u_t_s.value(0), u_r_s.value(0), u_r_s.value(1), u_r_s.value(2));
+
+    // 7. EHGO with the measurements and the applied inputs (eq. 34).
+    EhgoInput<S> in;
+    in.velocity = y.velocity;
+    in.euler_rate = rates_meas;
+    in.euler = y.euler;
+    in.u_t = C_t_.value();
+    in.u_r = C_r_.value();
+    in.psi = psi;
+    if (observer_.step(p_.model, in) == ModelStatus::kNonFinite) status |= DiEnmpcStatus::kObserverHeld;
+
+    write_command(out, status);
+    last_ = *out;
+  }
+
+  const char* name() const noexcept override { return "di-enmpc"; }
+  int diagnostic_count() const noexcept override { return kDiagnosticCount; }
+  const char* diagnostic_name(int i) const noexcept override {
+    static const char* const kNames[kDiagnosticCount] = {
+        "F_chi_x", "F_chi_y", "F_chi_z", "F_Theta_phi", "F_Theta_theta", "F_Theta_psi",
+        "sigma_chi_x", "sigma_chi_y", "sigma_chi_z", "sigma_Theta_phi", "sigma_Theta_theta", "sigma_Theta_psi",
+        "v_hat_x", "v_hat_y", "v_hat_z", "eta_dot_hat_phi", "eta_dot_hat_theta", "eta_dot_hat_psi",
+        "u_phi_d", "u_theta_d", "C_phi_d", "C_theta_d"};
+    return (i >= 0 && i < kDiagnosticCount) ? kNames[i] : "";
+  }
+
+ private:
+  DiEnmpcController(const DiEnmpcParameters<S>& p, const HighGainObserver<S>& observer)
+      : p_(p),
+        observer_(observer),
+        sat_t_(SymmetricSaturation<S, 3>::create(sym(p.M_t)).value()),
+        sat_r_(SymmetricSaturation<S, 3>::create(sym(p.M_r)).value()),
+        C_t_(LowPass<S, 3>::create(lp(p.alpha_t)).value()),
+        C_r_(LowPass<S, 3>::create(lp(p.alpha_r)).value()) {
+    const Vec2<S> K_t = enmpc_gains<2>(p.eps_t).value();  // k1 = 10/(3 eps^2), k2 = 5/(2 eps) (eqs. 6, 10)
+    const Vec2<S> K_r = enmpc_gains<2>(p.eps_r).value();
+    k_p_ = K_t(0);
+    k_v_ = K_t(1);
+    k1_r_ = K_r(0);
+    k2_r_ = K_r(1);
+    E2_ = p.E2();
+    E3_ = p.E3();
+    box_t_ = InputBox<S>{Vec3<S>(p.T_min(), -p.M_t(1), -p.M_t(2)), p.M_t};
+    box_r_ = InputBox<S>{-p.M_r, p.M_r};
+    trim_u_r_ = box_r_.clamp(hover_trim(p.model).u_r);
+    u_t_ = Vec3<S>(p.model.m * p.model.g, S(0), S(0));
+    u_r_ = trim_u_r_;
+  }
+
+  static SymmetricSaturationParams<S, 3> sym(const Vec3<S>& M) {
+    SymmetricSaturationParams<S, 3> s;
+    s.M = M;
+    return s;
+  }
+  static LowPassParams<S, 3> lp(const Vec3<S>& alpha) {
+    LowPassParams<S, 3> l;
+    l.alpha = alpha;
+    return l;
+  }
+  static bool on_limit(const Vec3<S>& u, const InputBox<S>& box) noexcept {
+    for (int i = 0; i < 3; ++i)
+      if (u(i) <= box.lo(i) || u(i) >= box.hi(i)) return true;
+    return false;
+  }
+
+  /// Writes the applied command, the status and the diagnostics.
+  void write_command(ControlCommand<S>* out, std::uint32_t status) const noexcept {
+    const Vec3<S>& C_t = C_t_.value();
+    const Vec3<S>& C_r = C_r_.value();
+    out->applied = Vec4<S>(C_t(0), C_r(0), C_r(1), C_r(2));
+    out->status = status;
+    S* d = out->diagnostics.data();
+    for (int i = 0; i < 3; ++i) {
+      d[i] = F_chi_(i);
+      d[3 + i] = F_theta_(i);
+    }
+    const Vec3<S> sc = observer_.sigma_chi_s(), st = observer_.sigma_theta_s();
+    const Vec3<S> vh = observer_.velocity_s(), rh = observer_.euler_rate_s();
+    for (int i = 0; i < 3; ++i) {
+      d[6 + i] = sc(i);
+      d[9 + i] = st(i);
+      d[12 + i] = vh(i);
+      d[15 + i] = rh(i);
+    }
+    d[18] = u_t_(1);
+    d[19] = u_t_(2);
+    d[20] = C_t(1);
+    d[21] = C_t(2);
+  }
+
+  DiEnmpcParameters<S> p_;
+  HighGainObserver<S> observer_;
+  SymmetricSaturation<S, 3> sat_t_, sat_r_;
+  LowPass<S, 3> C_t_, C_r_;
+  S k_p_ = S(0), k_v_ = S(0), k1_r_ = S(0), k2_r_ = S(0);
+  Vec3<S> E2_, E3_;
+  InputBox<S> box_t_, box_r_;
+  Vec3<S> trim_u_r_ = Vec3<S>::Zero();
+  Vec3<S> u_t_ = Vec3<S>::Zero(), u_r_ = Vec3<S>::Zero();
+  Vec3<S> F_chi_ = Vec3<S>::Zero(), F_theta_ = Vec3<S>::Zero();
+  ControlCommand<S> last_;
+};
+
+template <typename S> ConfigError DiEnmpcParameters<S>::validate() const {
+  ConfigCheck c;
+  c.merge(model.validate())
+      .positive("di_enmpc.T", T)
+      .merge(check_time_scales(time_scales()).error())
+      .rule(di_substeps >= 1, "di_enmpc.di_substeps", di_substeps, "must be >= 1")
+      .in_open_range("di_enmpc.T_min_fraction", T_min_fraction, 0.0, 1.0);
+  const char* const alpha_t_names[3] = {"di_enmpc.alpha_t[0]", "di_enmpc.alpha_t[1]", "di_enmpc.alpha_t[2]"};
+  const char* const alpha_r_names[3] = {"di_enmpc.alpha_r[0]", "di_enmpc.alpha_r[1]", "di_enmpc.alpha_r[2]"};
+  const char* const M_t_names[3] = {"di_enmpc.M_t[0]", "di_enmpc.M_t[1]", "di_enmpc.M_t[2]"};
+  const char* const M_r_names[3] = {"di_enmpc.M_r[0]", "di_enmpc.M_r[1]", "di_enmpc.M_r[2]"};
+  for (int i = 0; i < 3; ++i) {
+    c.finite(alpha_t_names[i], alpha_t(i))
+        .rule(alpha_t(i) > S(0) && alpha_t(i) <= S(1), alpha_t_names[i], static_cast<double>(alpha_t(i)),
+              "must lie in (0, 1]");
+    c.finite(alpha_r_names[i], alpha_r(i))
+        .rule(alpha_r(i) > S(0) && alpha_r(i) <= S(1), alpha_r_names[i], static_cast<double>(alpha_r(i)),
+              "must lie in (0, 1]");
+    c.positive(M_t_names[i], M_t(i)).positive(M_r_names[i], M_r(i));
+  }
+  c.rule(M_t(1) < S(kPi<double> / 2), "di_enmpc.M_t[1]", static_cast<double>(M_t(1)),
+         "must be < pi/2 (dF_T/du_t is singular at |phi_d| = pi/2)");
+  c.rule(T_min() < M_t(0), "di_enmpc.T_min_fraction", static_cast<double>(T_min_fraction),
+         "T_min = fraction * m g must be < M_t[0]");
+  c.merge(observer.validate_discrete(T));
+  if (!c.result().ok() || allow_unstable_di) return c.result();
+  // An explicit DI update must be stable at T near hover (METHOD §5.2): T lambda_max < 2.
+  const auto trim = hover_trim(model);
+  Mat3<S> A_t, A_r;
+  Vec3<S> F;
+  translational_dynamics(model, S(0), Vec3<S>(trim.T_m, S(0), S(0)), &F, &A_t);
+  rotational_dynamics(model, RotationalState<S>(RotationalState<S>::Zero()), trim.u_r, trim.T_m, &F, &A_r);
+  const auto check_update = [&](DiUpdate u, const Vec3<S>& E, const Mat3<S>& A, const char* field) {
+    if (u != DiUpdate::kExplicitEuler && u != DiUpdate::kExplicitOnFiltered && u != DiUpdate::kSubsteppedEuler)
+      return;
+    const S h = u == DiUpdate::kSubsteppedEuler ? T / S(di_substeps) : T;
+    const auto tc = di_time_constants(E, A);
+    if (!tc.ok()) {
+      c.merge(tc.error());
+      return;
+    }
+    const S n = tc.value().euler_number(h);
+    c.rule(n < S(2), field, static_cast<double>(n),
+           "explicit DI step unstable at the sampling period: T lambda_max(E^-1 A^T A) at hover must be < 2 "
+           "(use semi-implicit, more substeps, or larger eps)");
+  };
+  check_update(translational_update, E2(), A_t, "di_enmpc.translational_update (T lambda_max)");
+  check_update(rotational_update, E3(), A_r, "di_enmpc.rotational_update (T lambda_max)");
+  return c.result();
+}
+
+}  // namespace helicontrol

@@ -1,0 +1,206 @@
+// DI-ENMPC on the truth plant (METHOD §5): hold and circle with model uncertainty, wind and sensor
+// noise; the paper's literal explicit-Euler DI diverging at 250 Hz; construction-time refusals.
+#include <cmath>
+
+#include <gtest/gtest.h>
+
+#include "helicontrol/control/di_enmpc.hpp"
+#include "helicontrol/sim/paper_profile.hpp"
+#include "helicontrol/sim/simulator.hpp"
+
+namespace helicontrol {
+namespace {
+
+/// Perturbed plant (mass +10 %, inertia +20 %, hub stiffness, 0.05 s actuator lags), light
+/// turbulence in a 3 m/s breeze, a 2 m/s lateral gust at 20 s, nominal sensor noise and bias.
+SimulationConfig<double> uncertain_config(double seconds, double K_beta, std::uint64_t seed) {
+  SimulationConfig<double> c;
+  c.ticks = static_cast<std::int64_t>(seconds * 250 + 0.5);
+  c.seed = seed;
+  PlantPerturbation<double> d = PlantPerturbation<double>::benchmark();
+  d.K_beta = K_beta;
+  c.plant = PlantParameters<double>::perturbed(HelicopterParameters<double>::nominal(), d);
+  c.wind = WindParameters<double>::preset(TurbulenceSeverity::kLight);
+  c.wind.w20_mps = 3.0;
+  DiscreteGust<double> gust;
+  gust.start_s = 20.0;
+  gust.rise_s = 1.0;
+  gust.amplitude_ned = Vec3<double>(0.0, 2.0, 0.0);
+  c.wind.add_gust(gust);
+  c.sensors = SensorParameters<double>::nominal();
+  return c;
+}
+
+struct FlightSummary {
+  RunResult run;
+  double max_position_error_after = 0;  ///< max |p - p_r| after the settle time, m
+  double max_tilt = 0;                  ///< max(|phi|, |theta|) after the settle time, rad
+  double rms_roll_rate = 0;             ///< after the settle time, rad/s
+  bool commands_in_box = true;
+};
+
+template <typename ReferenceFn>
+FlightSummary fly(const DiEnmpcParameters<double>& params, const SimulationConfig<double>& config,
+                  ReferenceFn&& reference, double settle_time) {
+  auto controller = DiEnmpcController<double>::create(params);
+  EXPECT_TRUE(controller.ok()) << controller.error().message();
+  auto sim = Simulator<double>::create(config).value_or_throw();
+  FlightLog<double> log(config.ticks);
+  FlightSummary s;
+  s.run = sim.run(controller.value(), reference, sim.trim_at(reference(0)).state, &log);
+  int n = 0;
+  for (const auto& row : log.rows()) {
+    const Vec4<double>& u = row.command.applied;
+    const bool in_box = all_finite(u) && u(0) >= params.T_min() - 1e-12 && u(0) <= params.M_t(0) &&
+                        std::abs(u(1)) <= params.M_r(0) && std::abs(u(2)) <= params.M_r(1) &&
+                        std::abs(u(3)) <= params.M_r(2);
+    s.commands_in_box = s.commands_in_box && in_box;
+    if (row.time < settle_time) continue;
+    s.max_position_error_after = std::max(
+        s.max_position_error_after, (row.state.segment<3>(PlantIndex::kPosition) - row.reference.position).norm());
+    s.max_tilt = std::max({s.max_tilt, std::abs(row.state(PlantIndex::kEuler)), std::abs(row.state(PlantIndex::kEuler + 1))});
+    s.rms_roll_rate += row.state(PlantIndex::kEulerRate) * row.state(PlantIndex::kEulerRate);
+    ++n;
+  }
+  s.rms_roll_rate = std::sqrt(s.rms_roll_rate / std::max(n, 1));
+  return s;
+}
+
+const Reference<double> kHold = Reference<double>::hold(Vec3<double>(0, 0, -3.5));
+const auto kHoldFn = [](std::int64_t) { return kHold; };
+
+TEST(DiEnmpcClosedLoop, HoldConvergesAndStaysWithinBoundsOnTheUncertainPlant) {
+  for (std::uint64_t seed : {1u, 2u, 3u}) {
+    const FlightSummary s =
+        fly(DiEnmpcParameters<double>::paper_fixed(), uncertain_config(40, 0.5, seed), kHoldFn, 10.0);
+    EXPECT_FALSE(s.run.diverged) << "seed " << seed;
+    EXPECT_EQ(s.run.controller_faults, 0);
+    EXPECT_LT(s.max_position_error_after, 0.35) << "seed " << seed;  // gust of 2 m/s included
+    EXPECT_LT(s.max_tilt, 0.25) << "seed " << seed;
+    EXPECT_TRUE(s.commands_in_box);
+  }
+}
+
+TEST(DiEnmpcClosedLoop, CircleIsTrackedWithBoundedErrorAfterTheTransient) {
+  PaperProfile<double> profile;
+  profile.circle_start = 10.0;
+  const FlightSummary s =
+      fly(DiEnmpcParameters<double>::paper_fixed(), uncertain_config(50, 0.5, 7), profile, 16.0);
+  EXPECT_FALSE(s.run.diverged);
+  EXPECT_LT(s.max_position_error_after, 0.5);
+  EXPECT_LT(s.max_tilt, 0.3);
+  EXPECT_TRUE(s.commands_in_box);
+}
+
+TEST(DiEnmpcClosedLoop, FloatControllerHoldsToo) {
+  // The float instantiation flies the double plant through a small adapter.
+  class FloatAdapter final : public Controller<double> {
+   public:
+    explicit FloatAdapter(DiEnmpcController<float> c) : c_(std::move(c)) {}
+    void reset(const Measurement<double>& y) noexcept override { c_.reset(cast(y)); }
+    void step(const Measurement<double>& y, const Reference<double>& r, ControlCommand<double>* out) noexcept override {
+      Reference<float> rf;
+      rf.position = r.position.cast<float>();
+      rf.yaw = static_cast<float>(r.yaw);
+      ControlCommand<float> cf;
+      c_.step(cast(y), rf, &cf);
+      out->commanded = cf.commanded.cast<double>();
+      out->saturated = cf.saturated.cast<double>();
+      out->applied = cf.applied.cast<double>();
+      out->status = cf.status;
+    }
+    const char* name() const noexcept override { return "di-enmpc-float"; }
+
+   private:
+    static Measurement<float> cast(const Measurement<double>& y) {
+      Measurement<float> f;
+      f.position = y.position.cast<float>();
+      f.velocity = y.velocity.cast<float>();
+      f.euler = y.euler.cast<float>();
+      f.body_rate = y.body_rate.cast<float>();
+      return f;
+    }
+    DiEnmpcController<float> c_;
+  };
+  FloatAdapter adapter(DiEnmpcController<float>::create(DiEnmpcParameters<float>::paper_fixed()).value_or_throw());
+  const auto config = uncertain_config(30, 0.5, 4);
+  auto sim = Simulator<double>::create(config).value_or_throw();
+  const RunResult r = sim.run(adapter, kHoldFn, sim.trim_at(kHold).state);
+  EXPECT_FALSE(r.diverged);
+  EXPECT_LT((sim.final_state().head<3>() - kHold.position).norm(), 0.35);
+}
+
+// ---- findings kept visible (docs/di_enmpc.md) --------------------------------------------------
+
+TEST(DiEnmpcFinding, PaperExplicitEulerDiDivergesAt250HzSemiImplicitDoesNot) {
+  // Nominal plant, calm air, ideal sensors: only the DI update differs.
+  SimulationConfig<double> c;
+  c.ticks = 2500;  // 10 s
+  c.plant.actuator_tau.setZero();
+  DiEnmpcParameters<double> explicit_di = DiEnmpcParameters<double>::paper();
+  const FlightSummary lit = fly(explicit_di, c, kHoldFn, 0.0);
+  EXPECT_TRUE(lit.run.diverged);
+  EXPECT_LT(lit.run.ticks_run, 500) << "diverges within 2 s";
+  EXPECT_TRUE(lit.commands_in_box);  // even while diverging, the commands stay in the box
+
+  DiEnmpcParameters<double> semi = DiEnmpcParameters<double>::paper();
+  semi.translational_update = DiUpdate::kSemiImplicit;
+  semi.rotational_update = DiUpdate::kSemiImplicit;
+  semi.alpha_r = Vec3<double>::Constant(0.1);
+  const FlightSummary fixed = fly(semi, c, kHoldFn, 5.0);
+  EXPECT_FALSE(fixed.run.diverged);
+  EXPECT_LT(fixed.max_position_error_after, 0.1);  // measured 0.075 m (the plant is not the model)
+}
+
+TEST(DiEnmpcFinding, PaperFixedRollLimitCycleWithAStiffHub) {
+  // K_beta = 1 N m/rad on the plant (unknown to the controller) nearly doubles the roll authority
+  // per radian of b1s; with alpha_r = 0.1 and 0.05 s servos the roll loop then oscillates.
+  const FlightSummary stiff =
+      fly(DiEnmpcParameters<double>::paper_fixed(), uncertain_config(30, 1.0, 1), kHoldFn, 10.0);
+  EXPECT_FALSE(stiff.run.diverged);
+  EXPECT_GT(stiff.rms_roll_rate, 1.0);
+  DiEnmpcParameters<double> faster = DiEnmpcParameters<double>::paper_fixed();
+  faster.alpha_r = Vec3<double>::Constant(0.3);
+  const FlightSummary cured = fly(faster, uncertain_config(30, 1.0, 1), kHoldFn, 10.0);
+  EXPECT_LT(cured.rms_roll_rate, 0.1);
+}
+
+// ---- construction ------------------------------------------------------------------------------
+
+TEST(DiEnmpcParameters, RefusesAnExplicitDiThatIsUnstableAtTheSamplingPeriod) {
+  DiEnmpcParameters<double> p = DiEnmpcParameters<double>::paper();
+  p.allow_unstable_di = false;
+  const auto made = DiEnmpcController<double>::create(p);
+  ASSERT_FALSE(made.ok());
+  EXPECT_NE(std::string(made.error().message()).find("explicit DI step unstable"), std::string::npos)
+      << made.error().message();
+  p.rotational_update = DiUpdate::kSemiImplicit;
+  p.translational_update = DiUpdate::kSemiImplicit;
+  EXPECT_TRUE(DiEnmpcController<double>::create(p).ok());
+}
+
+TEST(DiEnmpcParameters, RefusesBrokenTimeScalesAndLimitsByName) {
+  auto p = DiEnmpcParameters<double>::paper_fixed();
+  p.eps_t = 0.2;  // slower rotation than translation
+  EXPECT_NE(std::string(DiEnmpcController<double>::create(p).error().message()).find("eps_t = 0.2"),
+            std::string::npos);
+  p = DiEnmpcParameters<double>::paper_fixed();
+  p.alpha_r(1) = 0.0;
+  EXPECT_STREQ(DiEnmpcController<double>::create(p).error().message(),
+               "di_enmpc.alpha_r[1] = 0: must lie in (0, 1]");
+  p = DiEnmpcParameters<double>::paper_fixed();
+  p.M_t(0) = 2.0;  // below the thrust floor 0.2 m g = 2.16 N
+  EXPECT_STREQ(DiEnmpcController<double>::create(p).error().message(),
+               "di_enmpc.T_min_fraction = 0.2: T_min = fraction * m g must be < M_t[0]");
+}
+
+TEST(DiEnmpcParameters, PaperPresetReportsItsWeakTimeScaleSeparation) {
+  const auto c = DiEnmpcController<double>::create(DiEnmpcParameters<double>::paper_fixed()).value_or_throw();
+  const auto w = c.time_scale_report().warnings();
+  EXPECT_TRUE(w.contains("eps_r/eps_t"));
+  EXPECT_TRUE(w.contains("eps4/eps3"));
+  EXPECT_NEAR(c.time_scale_report().find("eps4/eps3")->value, 0.8, 1e-12);
+}
+
+}  // namespace
+}  // namespace helicontrol
