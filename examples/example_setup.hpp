@@ -1,5 +1,5 @@
-// Shared setup of the example flights: the benchmark's perturbed plant, light wind with a gust,
-// nominal sensors, and the DI-ENMPC preset chosen on the command line.
+// Shared setup of the example flights: the uncertain flight of sim/scenario_presets.hpp and the
+// DI-ENMPC preset chosen on the command line.
 #pragma once
 
 #include <cstdio>
@@ -7,27 +7,16 @@
 #include <fstream>
 
 #include "helicontrol/control/di_enmpc.hpp"
-#include "helicontrol/sim/simulator.hpp"
+#include "helicontrol/sim/scenario_presets.hpp"
 
 namespace example {
 
 using namespace helicontrol;
 
+/// The examples' flight: sim/scenario_presets.hpp (perturbed plant with K_beta = 1 N m/rad,
+/// breeze with light-turbulence intensities, a lateral gust at 20 s, sensor noise and bias).
 inline SimulationConfig<double> benchmark_like_config(double seconds, std::uint64_t seed) {
-  SimulationConfig<double> c;
-  c.ticks = static_cast<std::int64_t>(seconds / c.control_period + 0.5);
-  c.seed = seed;
-  c.plant = PlantParameters<double>::perturbed(HelicopterParameters<double>::nominal(),
-                                               PlantPerturbation<double>::benchmark());
-  c.wind = WindParameters<double>::preset(TurbulenceSeverity::kLight);
-  c.wind.w20_mps = 3.0;  // a 3 m/s breeze at 20 ft with light-turbulence intensities scaled to it
-  DiscreteGust<double> gust;
-  gust.start_s = 20.0;
-  gust.rise_s = 1.0;
-  gust.amplitude_ned = Vec3<double>(0.0, 2.0, 0.0);
-  c.wind.add_gust(gust);
-  c.sensors = SensorParameters<double>::nominal();
-  return c;
+  return uncertain_flight_config(seconds, seed, 1.0);
 }
 
 inline bool preset_by_name(const char* name, DiEnmpcParameters<double>* p) {

@@ -6,29 +6,15 @@
 
 #include "helicontrol/control/di_enmpc.hpp"
 #include "helicontrol/sim/paper_profile.hpp"
-#include "helicontrol/sim/simulator.hpp"
+#include "helicontrol/sim/scenario_presets.hpp"
 
 namespace helicontrol {
 namespace {
 
-/// Perturbed plant (mass +10 %, inertia +20 %, hub stiffness, 0.05 s actuator lags), light
-/// turbulence in a 3 m/s breeze, a 2 m/s lateral gust at 20 s, nominal sensor noise and bias.
+/// sim/scenario_presets.hpp: mass +10 %, inertia +20 %, hub stiffness, 0.05 s actuator lags,
+/// breeze with light turbulence, a 2 m/s lateral gust at 20 s, nominal sensor noise and bias.
 SimulationConfig<double> uncertain_config(double seconds, double K_beta, std::uint64_t seed) {
-  SimulationConfig<double> c;
-  c.ticks = static_cast<std::int64_t>(seconds * 250 + 0.5);
-  c.seed = seed;
-  PlantPerturbation<double> d = PlantPerturbation<double>::benchmark();
-  d.K_beta = K_beta;
-  c.plant = PlantParameters<double>::perturbed(HelicopterParameters<double>::nominal(), d);
-  c.wind = WindParameters<double>::preset(TurbulenceSeverity::kLight);
-  c.wind.w20_mps = 3.0;
-  DiscreteGust<double> gust;
-  gust.start_s = 20.0;
-  gust.rise_s = 1.0;
-  gust.amplitude_ned = Vec3<double>(0.0, 2.0, 0.0);
-  c.wind.add_gust(gust);
-  c.sensors = SensorParameters<double>::nominal();
-  return c;
+  return uncertain_flight_config(seconds, seed, K_beta);
 }
 
 struct FlightSummary {

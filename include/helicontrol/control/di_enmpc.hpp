@@ -36,6 +36,19 @@
 
 namespace helicontrol {
 
+namespace di_enmpc_detail {
+template <typename S> SymmetricSaturationParams<S, 3> sym(const Vec3<S>& M) {
+  SymmetricSaturationParams<S, 3> s;
+  s.M = M;
+  return s;
+}
+template <typename S> LowPassParams<S, 3> lp(const Vec3<S>& alpha) {
+  LowPassParams<S, 3> l;
+  l.alpha = alpha;
+  return l;
+}
+}  // namespace di_enmpc_detail
+
 /// The psi row of F_R,r (METHOD §5.2): eq. (7) keeps the reference derivatives; (8)/(15) print
 /// -k1 (psi - psi_r) - k2 psi_dot (equal for constant psi_r).
 enum class YawReferenceRow : unsigned char { kWithReferenceDerivatives, kPrinted };
@@ -245,10 +258,10 @@ template <typename S> class DiEnmpcController final : public Controller<S> {
   DiEnmpcController(const DiEnmpcParameters<S>& p, const HighGainObserver<S>& observer)
       : p_(p),
         observer_(observer),
-        sat_t_(SymmetricSaturation<S, 3>::create(sym(p.M_t)).value()),
-        sat_r_(SymmetricSaturation<S, 3>::create(sym(p.M_r)).value()),
-        C_t_(LowPass<S, 3>::create(lp(p.alpha_t)).value()),
-        C_r_(LowPass<S, 3>::create(lp(p.alpha_r)).value()) {
+        sat_t_(SymmetricSaturation<S, 3>::create(di_enmpc_detail::sym(p.M_t)).value()),
+        sat_r_(SymmetricSaturation<S, 3>::create(di_enmpc_detail::sym(p.M_r)).value()),
+        C_t_(LowPass<S, 3>::create(di_enmpc_detail::lp(p.alpha_t)).value()),
+        C_r_(LowPass<S, 3>::create(di_enmpc_detail::lp(p.alpha_r)).value()) {
     const Vec2<S> K_t = enmpc_gains<2>(p.eps_t).value();  // k1 = 10/(3 eps^2), k2 = 5/(2 eps) (eqs. 6, 10)
     const Vec2<S> K_r = enmpc_gains<2>(p.eps_r).value();
     k_p_ = K_t(0);
@@ -264,16 +277,6 @@ template <typename S> class DiEnmpcController final : public Controller<S> {
     u_r_ = trim_u_r_;
   }
 
-  static SymmetricSaturationParams<S, 3> sym(const Vec3<S>& M) {
-    SymmetricSaturationParams<S, 3> s;
-    s.M = M;
-    return s;
-  }
-  static LowPassParams<S, 3> lp(const Vec3<S>& alpha) {
-    LowPassParams<S, 3> l;
-    l.alpha = alpha;
-    return l;
-  }
   static bool on_limit(const Vec3<S>& u, const InputBox<S>& box) noexcept {
     for (int i = 0; i < 3; ++i)
       if (u(i) <= box.lo(i) || u(i) >= box.hi(i)) return true;
@@ -325,19 +328,10 @@ template <typename S> ConfigError DiEnmpcParameters<S>::validate() const {
       .merge(check_time_scales(time_scales()).error())
       .rule(di_substeps >= 1, "di_enmpc.di_substeps", di_substeps, "must be >= 1")
       .in_open_range("di_enmpc.T_min_fraction", T_min_fraction, 0.0, 1.0);
-  const char* const alpha_t_names[3] = {"di_enmpc.alpha_t[0]", "di_enmpc.alpha_t[1]", "di_enmpc.alpha_t[2]"};
-  const char* const alpha_r_names[3] = {"di_enmpc.alpha_r[0]", "di_enmpc.alpha_r[1]", "di_enmpc.alpha_r[2]"};
-  const char* const M_t_names[3] = {"di_enmpc.M_t[0]", "di_enmpc.M_t[1]", "di_enmpc.M_t[2]"};
-  const char* const M_r_names[3] = {"di_enmpc.M_r[0]", "di_enmpc.M_r[1]", "di_enmpc.M_r[2]"};
-  for (int i = 0; i < 3; ++i) {
-    c.finite(alpha_t_names[i], alpha_t(i))
-        .rule(alpha_t(i) > S(0) && alpha_t(i) <= S(1), alpha_t_names[i], static_cast<double>(alpha_t(i)),
-              "must lie in (0, 1]");
-    c.finite(alpha_r_names[i], alpha_r(i))
-        .rule(alpha_r(i) > S(0) && alpha_r(i) <= S(1), alpha_r_names[i], static_cast<double>(alpha_r(i)),
-              "must lie in (0, 1]");
-    c.positive(M_t_names[i], M_t(i)).positive(M_r_names[i], M_r(i));
-  }
+  c.merge(di_enmpc_detail::lp(alpha_t).validate("di_enmpc.alpha_t"))
+      .merge(di_enmpc_detail::lp(alpha_r).validate("di_enmpc.alpha_r"))
+      .merge(di_enmpc_detail::sym(M_t).validate("di_enmpc.M_t"))
+      .merge(di_enmpc_detail::sym(M_r).validate("di_enmpc.M_r"));
   c.rule(M_t(1) < S(kPi<double> / 2), "di_enmpc.M_t[1]", static_cast<double>(M_t(1)),
          "must be < pi/2 (dF_T/du_t is singular at |phi_d| = pi/2)");
   c.rule(T_min() < M_t(0), "di_enmpc.T_min_fraction", static_cast<double>(T_min_fraction),
