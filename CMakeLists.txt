@@ -39,7 +39,7 @@ if(CMAKE_SOURCE_DIR STREQUAL PROJECT_SOURCE_DIR)
     set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
   endif()
 
-  # Warnings for our own targets. Never -ffast-math / -Ofast: they turn NaN checks into constants.
+  # Warnings for our own targets. No fast-math style flags ever: they turn NaN checks into constants.
   add_library(helicontrol_warnings INTERFACE)
   target_compile_options(helicontrol_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow)
   if(HELICONTROL_SANITIZE)
