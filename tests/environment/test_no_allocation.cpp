@@ -1,5 +1,6 @@
-// The environment steps (WindField::step, DrydenTurbulence::step, Sensors::sample) never touch
-// the heap. This file replaces the global operator new/delete of the test_environment binary
+// The environment steps (WindField::step, DrydenTurbulence::step, Sensors::sample) and a whole
+// closed-loop flight with DI-ENMPC and a preallocated log never touch the heap after
+// construction. This file replaces the global operator new/delete of the test_environment binary
 // with counting versions (behaviour otherwise unchanged).
 #include <gtest/gtest.h>
 
@@ -7,7 +8,11 @@
 #include <cmath>
 #include <cstdlib>
 #include <new>
+#include <vector>
 
+#include "helicontrol/control/di_enmpc.hpp"
+#include "helicontrol/sim/paper_profile.hpp"
+#include "helicontrol/sim/scenario_presets.hpp"
 #include "helicontrol/sim/sensors.hpp"
 #include "helicontrol/sim/wind.hpp"
 
@@ -66,6 +71,31 @@ TEST(Environment, StepsDoNotAllocate) {
   void* volatile probe = ::operator new(16);
   ::operator delete(probe);
   EXPECT_EQ(g_allocations.load() - after, 1);
+}
+
+TEST(ClosedLoop, TheAllocationCounterCounts) {
+  const long before = g_allocations.load();
+  auto* p = new std::vector<double>(16);  // the check below is not vacuous
+  const long after = g_allocations.load();
+  delete p;
+  EXPECT_GE(after - before, 2);
+}
+
+TEST(ClosedLoop, DiEnmpcFlightDoesNotAllocateAfterConstruction) {
+  const auto config = uncertain_flight_config(20.0, 5, 1.0);
+  auto sim = Simulator<double>::create(config).value_or_throw();
+  auto controller = DiEnmpcController<double>::create(DiEnmpcParameters<double>::paper_fixed()).value_or_throw();
+  PaperProfile<double> profile;
+  profile.circle_start = 5.0;
+  FlightLog<double> log(config.ticks);
+  const PlantState<double> x0 = sim.trim_at(profile(0)).state;
+
+  const long before = g_allocations.load();
+  const RunResult r = sim.run(controller, profile, x0, &log);
+  const long after = g_allocations.load();
+  EXPECT_FALSE(r.diverged);
+  EXPECT_EQ(log.rows().size(), static_cast<std::size_t>(config.ticks));
+  EXPECT_EQ(after - before, 0) << "heap allocations during a 20 s closed-loop flight";
 }
 
 }  // namespace
