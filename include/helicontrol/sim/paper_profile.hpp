@@ -24,6 +24,16 @@ template <typename S> struct PaperProfile {
   /// The reference at tick k (t = k T).
   Reference<S> operator()(std::int64_t k) const { return at(S(k) * period); }
 
+  /// The flight segment of tick k: 0 the hold before circle_start, 1 the circle until
+  /// circle_end, 2 the hold afterwards. The boundaries are the same comparisons as at(), so a
+  /// segment never mixes samples of two branches. Numerical reference derivatives restart here
+  /// (METHOD §7; sim/reference_derivatives.hpp).
+  int segment(std::int64_t k) const {
+    const S t = S(k) * period;
+    if (t < circle_start) return 0;
+    return t < circle_end ? 1 : 2;
+  }
+
   Reference<S> at(S t) const {
     using std::cos;
     using std::exp;
