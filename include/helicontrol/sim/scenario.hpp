@@ -1,0 +1,178 @@
+// A flight scenario written down completely: the reference and how its derivatives are made,
+// the truth plant's perturbation, wind, sensors, start condition, duration, metric window and
+// seeds. One Scenario plus one seed gives one SimulationConfig; the same seed gives every
+// controller the same wind and sensor noise (sim/random.hpp streams), so runs are paired.
+//
+// Two scenarios ship (docs/scenarios.md, examples/scenarios/*.json):
+//  - paper_benchmark(): the Table I flight of METHOD §7 (hold, circle from 42 s to 100 s, hold),
+//    120 s, perturbed plant, breeze with Dryden turbulence and two gusts, sensor noise, seeds 1-5;
+//  - tuning(): a different flight (a step, then a figure-eight), another member of the
+//    uncertainty set, other wind and other seeds, on which every controller's gains are tuned.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "helicontrol/sim/figure_eight_profile.hpp"
+#include "helicontrol/sim/metrics.hpp"
+#include "helicontrol/sim/paper_profile.hpp"
+#include "helicontrol/sim/reference_derivatives.hpp"
+#include "helicontrol/sim/simulator.hpp"
+
+namespace helicontrol {
+
+/// A constant reference: hold one position and heading.
+template <typename S> struct HoldProfile {
+  Vec3<S> position = Vec3<S>(S(0), S(0), S(-3.5));  ///< m, NED
+  S yaw = S(0);                                     ///< rad
+  Reference<S> operator()(std::int64_t /*k*/) const { return Reference<S>::hold(position, yaw); }
+  int segment(std::int64_t /*k*/) const { return 0; }
+};
+
+enum class ProfileKind { kPaper, kFigureEight, kHold };
+
+/// The scenario's reference: one of the profiles, with analytic or backward-difference
+/// derivatives (METHOD §7). Evaluated per tick; no allocation.
+template <typename S> struct ScenarioReference {
+  ProfileKind kind = ProfileKind::kPaper;
+  PaperProfile<S> paper;
+  FigureEightProfile<S> figure_eight;
+  HoldProfile<S> hold;
+  ReferenceDerivatives derivatives = ReferenceDerivatives::kNumerical;
+
+  /// Makes every profile's tick -> time conversion use the control period T.
+  void set_period(S T) {
+    paper.period = T;
+    figure_eight.period = T;
+  }
+
+  Reference<S> operator()(std::int64_t k) const {
+    switch (kind) {
+      case ProfileKind::kPaper:
+        return BackwardDifferenceReference<S, PaperProfile<S>>(paper, paper.period, derivatives)(k);
+      case ProfileKind::kFigureEight:
+        return BackwardDifferenceReference<S, FigureEightProfile<S>>(figure_eight, figure_eight.period,
+                                                                     derivatives)(k);
+      case ProfileKind::kHold:
+        break;
+    }
+    return hold(k);
+  }
+};
+
+template <typename S> struct Scenario {
+  S duration_s = S(120);      ///< run length, s
+  S control_period = S(0.004);  ///< T, s (250 Hz)
+  int substeps = 4;           ///< RK4 plant steps per tick
+  std::vector<std::uint64_t> seeds{1, 2, 3, 4, 5};  ///< one paired run per seed
+  ScenarioReference<S> reference;
+  MetricsWindow window;       ///< excluded from the "_excl" metrics (the step transient)
+  PlantPerturbation<S> perturbation = PlantPerturbation<S>::benchmark();
+  S drag_rate = S(0.3);       ///< plant drag towards the wind, 1/s
+  Vec4<S> actuator_tau = Vec4<S>::Constant(S(0.05));  ///< plant actuator lags, s
+  S max_tilt = S(1.45);       ///< plant tilt beyond which the run counts as diverged, rad
+  WindParameters<S> wind = WindParameters<S>::calm();
+  SensorParameters<S> sensors = SensorParameters<S>::nominal();
+  /// Start: the plant's own trim at reference(0) in the mean wind, displaced by this (m, NED).
+  Vec3<S> start_offset = Vec3<S>::Zero();
+
+  std::int64_t ticks() const { return static_cast<std::int64_t>(duration_s / control_period + S(0.5)); }
+
+  PlantParameters<S> plant() const {
+    PlantParameters<S> p = PlantParameters<S>::perturbed(HelicopterParameters<S>::nominal(), perturbation);
+    p.drag_rate = drag_rate;
+    p.actuator_tau = actuator_tau;
+    p.max_tilt = max_tilt;
+    return p;
+  }
+
+  /// The run of one seed.
+  SimulationConfig<S> simulation_config(std::uint64_t seed) const {
+    SimulationConfig<S> c;
+    c.control_period = control_period;
+    c.substeps = substeps;
+    c.ticks = ticks();
+    c.seed = seed;
+    c.plant = plant();
+    c.wind = wind;
+    c.sensors = sensors;
+    c.sensors.sample_period_s = control_period;
+    return c;
+  }
+
+  /// The reference with every profile on the scenario's control period.
+  ScenarioReference<S> reference_fn() const {
+    ScenarioReference<S> r = reference;
+    r.set_period(control_period);
+    return r;
+  }
+
+  /// Field names are the scenario file's key paths (docs/scenarios.md).
+  ConfigError validate() const {
+    ConfigCheck c;
+    c.positive("duration_s", duration_s)
+        .positive("control_period_s", control_period)
+        .rule(!seeds.empty(), "seeds", 0.0, "must list at least one seed")
+        .positive("plant.mass_scale", perturbation.mass_scale)
+        .positive("plant.inertia_scale", perturbation.inertia_scale)
+        .non_negative("plant.K_beta", perturbation.K_beta)
+        .in_range("plant.s_T", perturbation.s_T, -1.0, 1.0)
+        .finite("metrics.exclude_from_s", window.exclude_from_s)
+        .finite("metrics.exclude_to_s", window.exclude_to_s);
+    for (int i = 0; i < 3; ++i) c.finite("start.offset_m", start_offset(i));
+    c.rule(ticks() >= 1, "duration_s", static_cast<double>(duration_s), "must be at least one control period");
+    if (!c.result().ok()) return c.result();
+    return simulation_config(seeds.front()).validate();
+  }
+
+  /// The Table I flight (METHOD §7), fixed before any controller was run on it.
+  static Scenario paper_benchmark() {
+    Scenario s;
+    s.duration_s = S(120);
+    s.reference.kind = ProfileKind::kPaper;  // hold (0,0,-3.5); circle 42-100 s; z_r -> -4; hold
+    s.reference.derivatives = ReferenceDerivatives::kNumerical;  // as in the paper
+    s.window.exclude_from_s = 42.0;  // the step of x_r by 2 m at the circle's start...
+    s.window.exclude_to_s = 52.0;    // ...and the 10 s after it
+    s.perturbation = PlantPerturbation<S>::benchmark();  // mass +10 %, inertia +20 %, K_beta 1
+    s.wind = WindParameters<S>::calm();
+    s.wind.w20_mps = S(3);           // 3 m/s breeze at 20 ft from the north, 8785C shear
+    s.wind.from_direction_rad = S(0);
+    s.wind.turbulence_scale = S(1);  // Dryden intensities of W20 = 3 m/s
+    DiscreteGust<S> east;            // during the first hold
+    east.start_s = S(20);
+    east.rise_s = S(1);
+    east.amplitude_ned = Vec3<S>(S(0), S(2), S(0));
+    s.wind.add_gust(east);
+    DiscreteGust<S> south_down;      // during the circle
+    south_down.start_s = S(75);
+    south_down.rise_s = S(1.5);
+    south_down.amplitude_ned = Vec3<S>(S(-1.5), S(0), S(0.5));
+    s.wind.add_gust(south_down);
+    s.sensors = SensorParameters<S>::nominal();
+    s.seeds = {1, 2, 3, 4, 5};
+    return s;
+  }
+
+  /// The tuning flight: a different profile, plant, wind and seeds from paper_benchmark().
+  static Scenario tuning() {
+    Scenario s;
+    s.duration_s = S(48);
+    s.reference.kind = ProfileKind::kFigureEight;  // hold, step (with a yaw step), figure-eight, hold
+    s.reference.derivatives = ReferenceDerivatives::kNumerical;
+    s.perturbation = PlantPerturbation<S>{S(0.95), S(1.1), S(1.5), S(0)};
+    s.wind = WindParameters<S>::calm();
+    s.wind.w20_mps = S(4);
+    s.wind.from_direction_rad = S(kPi<double> / 2);  // from the east
+    s.wind.turbulence_scale = S(1);
+    DiscreteGust<S> north;
+    north.start_s = S(25);
+    north.rise_s = S(1);
+    north.amplitude_ned = Vec3<S>(S(1.5), S(0), S(0));
+    s.wind.add_gust(north);
+    s.sensors = SensorParameters<S>::nominal();
+    s.seeds = {101, 102, 103};
+    return s;
+  }
+};
+
+}  // namespace helicontrol
