@@ -11,6 +11,8 @@
 #include <vector>
 
 #include "helicontrol/control/di_enmpc.hpp"
+#include "helicontrol/control/dob_csmc.hpp"
+#include "helicontrol/control/enmpc_dob.hpp"
 #include "helicontrol/sim/paper_profile.hpp"
 #include "helicontrol/sim/scenario_presets.hpp"
 #include "helicontrol/sim/sensors.hpp"
@@ -96,6 +98,26 @@ TEST(ClosedLoop, DiEnmpcFlightDoesNotAllocateAfterConstruction) {
   EXPECT_FALSE(r.diverged);
   EXPECT_EQ(log.rows().size(), static_cast<std::size_t>(config.ticks));
   EXPECT_EQ(after - before, 0) << "heap allocations during a 20 s closed-loop flight";
+}
+
+TEST(ClosedLoop, BaselineFlightsDoNotAllocateAfterConstruction) {
+  const auto config = uncertain_flight_config(20.0, 5, 1.0);
+  auto sim = Simulator<double>::create(config).value_or_throw();
+  auto enmpc = EnmpcDobController<double>::create(EnmpcDobParameters<double>::paper()).value_or_throw();
+  auto csmc = DobCsmcController<double>::create(DobCsmcParameters<double>::paper()).value_or_throw();
+  PaperProfile<double> profile;
+  profile.circle_start = 5.0;
+  FlightLog<double> log(config.ticks);
+  const PlantState<double> x0 = sim.trim_at(profile(0)).state;
+
+  for (Controller<double>* c : {static_cast<Controller<double>*>(&enmpc), static_cast<Controller<double>*>(&csmc)}) {
+    const long before = g_allocations.load();
+    const RunResult r = sim.run(*c, profile, x0, &log);
+    const long after = g_allocations.load();
+    EXPECT_FALSE(r.diverged) << c->name();
+    EXPECT_EQ(log.rows().size(), static_cast<std::size_t>(config.ticks)) << c->name();
+    EXPECT_EQ(after - before, 0) << "heap allocations during a 20 s closed-loop flight of " << c->name();
+  }
 }
 
 }  // namespace
