@@ -1,5 +1,6 @@
 find_package(GTest REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
+find_package(Threads REQUIRED)
 include(GoogleTest)
 
 # Tests are grouped into a few binaries (template-heavy code compiles slowly): one per folder.
@@ -7,6 +8,10 @@ include(GoogleTest)
 set(HELICONTROL_TEST_DATA_DIR ${CMAKE_CURRENT_SOURCE_DIR}/data)
 
 function(helicontrol_add_test_binary name folder)
+  set(label unit)
+  if(ARGC GREATER 2)
+    set(label ${ARGV2})
+  endif()
   file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${folder}/*.cpp)
   if(NOT sources)
     return()
@@ -14,9 +19,11 @@ function(helicontrol_add_test_binary name folder)
   add_executable(${name} ${sources})
   target_link_libraries(${name} PRIVATE helicontrol::helicontrol helicontrol_warnings GTest::gtest_main
                         nlohmann_json::nlohmann_json)
-  target_compile_definitions(${name} PRIVATE HELICONTROL_TEST_DATA_DIR="${HELICONTROL_TEST_DATA_DIR}")
-  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
+  target_compile_definitions(${name} PRIVATE HELICONTROL_TEST_DATA_DIR="${HELICONTROL_TEST_DATA_DIR}"
+                             HELICONTROL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  # tests/ for the test support headers, src/ for the tools' headers (tests/tool).
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/src)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS ${label})
 endfunction()
 
 helicontrol_add_test_binary(test_model model)
@@ -24,5 +31,11 @@ helicontrol_add_test_binary(test_sim sim)
 helicontrol_add_test_binary(test_environment environment)
 helicontrol_add_test_binary(test_control control)
 helicontrol_add_test_binary(test_estimate estimate)
+helicontrol_add_test_binary(test_tool tool)
+# The Table I regression guard: the whole benchmark, so under its own label (ctest -L benchmark).
+helicontrol_add_test_binary(test_benchmark benchmark benchmark)
+if(TARGET test_benchmark)
+  target_link_libraries(test_benchmark PRIVATE Threads::Threads)
+endif()
 
 add_subdirectory(package)

@@ -1,0 +1,307 @@
+// heli-sim: runs scenarios, the Table I benchmark and the tuning procedure (docs/scenarios.md,
+// docs/results.md).
+//
+//   heli-sim run --scenario FILE [--controller NAME] [--preset NAME] [--gains FILE] [--seed N] --out DIR
+//   heli-sim table1 --out DIR [--scenario FILE] [--threads N] [--no-plots]
+//   heli-sim tune [--controller NAME|all] [--scenario FILE] [--budget N] [--threads N] --out DIR
+//                 [--write-header FILE]
+//   heli-sim scenario --name paper-benchmark|tuning      (prints the built-in scenario as JSON)
+//
+// Exit codes: 0 success, 1 a run diverged (run) or a write failed, 2 bad input.
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <string>
+#include <thread>
+
+#include <CLI/CLI.hpp>
+
+#include "tool/benchmark.hpp"
+
+namespace {
+
+using namespace helicontrol;
+using namespace helicontrol::tool;
+namespace fs = std::filesystem;
+
+int fail(const std::string& what) {
+  std::cerr << "heli-sim: " << what << (what.empty() || what.back() == '\n' ? "" : "\n");
+  return 2;
+}
+
+bool write_json(const fs::path& path, const nlohmann::json& j) {
+  std::ofstream o(path);
+  o << j.dump(2) << "\n";
+  return static_cast<bool>(o);
+}
+
+ScenarioFile builtin_scenario(const std::string& name) {
+  ScenarioFile f;
+  if (name == "tuning") {
+    f.name = "tuning";
+    f.description = "Tuning flight: hold, step in position and heading, figure-eight, hold; another member of the "
+                    "uncertainty set, other wind and seeds than the benchmark.";
+    f.scenario = Scenario<double>::tuning();
+  } else {
+    f.name = "paper-benchmark";
+    f.description = "Table I flight: hold at (0, 0, -3.5), circle of radius 2 m at 0.4 rad/s from 42 s to 100 s "
+                    "with z_r -> -4 through a second-order low-pass, hold; perturbed plant, wind, gusts, noise.";
+    f.scenario = Scenario<double>::paper_benchmark();
+  }
+  return f;
+}
+
+bool load_or_builtin(const std::string& path, const std::string& builtin, ScenarioFile* f, std::string* error) {
+  if (path.empty()) {
+    *f = builtin_scenario(builtin);
+    return true;
+  }
+  JsonErrors errors;
+  if (!load_scenario_file(path, f, &errors)) {
+    *error = "scenario " + path + " refused:\n" + errors.text();
+    return false;
+  }
+  return true;
+}
+
+nlohmann::json summary_json(const std::string& controller, const std::string& gains, const SeedResult& r) {
+  const FlightMetrics<double>& m = r.m;
+  return {{"controller", controller},
+          {"gains", gains},
+          {"seed", r.seed},
+          {"rmse_total", m.rmse_total},
+          {"rmse_x", m.rmse_x},
+          {"rmse_y", m.rmse_y},
+          {"rmse_z", m.rmse_z},
+          {"rmse_psi", m.rmse_psi},
+          {"rmse_total_excl", m.rmse_total_excl},
+          {"command_rate_rms", {m.command_rate_rms[0], m.command_rate_rms[1], m.command_rate_rms[2], m.command_rate_rms[3]}},
+          {"peak_tilt_rad", m.peak_tilt_rad},
+          {"time_on_limit_s", r.time_on_limit_s},
+          {"diverged", m.diverged},
+          {"divergence_time_s", m.divergence_time_s},
+          {"ticks", m.ticks}};
+}
+
+/// One panel of a plot: a CSV column, its label and the column of its reference (0: none).
+struct PlotColumn {
+  int column;
+  const char* label;
+  int reference;
+};
+
+/// gnuplot script for the controllers' logs: positions, attitudes, inputs. CSV columns
+/// (docs/simulation.md): t 2, x 3, y 4, z 5, phi 9, theta 10, psi 11, ref_x..ref_psi 31-34,
+/// applied T_m, T_t, a1s, b1s 43-46.
+std::string plot_script(const fs::path& dir, const std::vector<std::pair<std::string, std::string>>& logs) {
+  std::string s = "set datafile separator ','\nset terminal pngcairo size 1400,1000 noenhanced\nset grid\n"
+                  "set key outside right\n";
+  const auto figure = [&](const char* file, const char* title, std::initializer_list<PlotColumn> panels) {
+    s += "set output '" + (dir / file).string() + "'\nset multiplot layout " + std::to_string(panels.size()) +
+         ",1 title '" + title + "'\n";
+    for (const PlotColumn& c : panels) {
+      s += "set ylabel '" + std::string(c.label) + "'\nplot ";
+      std::string sep;
+      if (c.reference > 0) {
+        s += "'" + logs.front().second + "' every ::1 using 2:" + std::to_string(c.reference) +
+             " with lines lw 2 lc rgb 'black' title 'reference'";
+        sep = ", ";
+      }
+      for (const auto& l : logs) {
+        s += sep + "'" + l.second + "' every ::1 using 2:" + std::to_string(c.column) + " with lines title '" +
+             l.first + "'";
+        sep = ", ";
+      }
+      s += "\n";
+    }
+    s += "unset multiplot\n";
+  };
+  figure("positions.png", "Positions and heading against the reference",
+         {{3, "x (m)", 31}, {4, "y (m)", 32}, {5, "z (m, NED)", 33}, {11, "psi (rad)", 34}});
+  figure("attitudes.png", "Attitude (true)", {{9, "phi (rad)", 0}, {10, "theta (rad)", 0}});
+  figure("inputs.png", "Applied inputs", {{43, "T_m (N)", 0}, {44, "T_t (N)", 0}, {45, "a1s (rad)", 0}, {46, "b1s (rad)", 0}});
+  return s;
+}
+
+bool run_gnuplot(const fs::path& script) {
+  if (std::system("command -v gnuplot >/dev/null 2>&1") != 0) {
+    std::cerr << "heli-sim: gnuplot not found; the plot script is " << script << "\n";
+    return false;
+  }
+  return std::system(("gnuplot '" + script.string() + "'").c_str()) == 0;
+}
+
+int cmd_scenario(const std::string& name) {
+  std::cout << scenario_to_json(builtin_scenario(name)).dump(2) << "\n";
+  return 0;
+}
+
+int cmd_run(const std::string& scenario_path, const std::string& controller, const std::string& preset,
+            const std::string& gains_path, long long seed, const std::string& out) {
+  ScenarioFile f;
+  std::string error;
+  if (!load_or_builtin(scenario_path, "paper-benchmark", &f, &error)) return fail(error);
+  // The controller: the scenario's section, then the command line on top.
+  nlohmann::json section = f.controller.is_null() ? nlohmann::json::object() : f.controller;
+  if (!section.is_object()) return fail("scenario " + scenario_path + ": controller: expected an object");
+  if (!controller.empty()) section["name"] = controller;
+  if (!preset.empty()) section["preset"] = preset;
+  if (!gains_path.empty()) {
+    std::ifstream in(gains_path);
+    if (!in) return fail("cannot open " + gains_path);
+    try {
+      section["gains"] = nlohmann::json::parse(in, nullptr, true, true);
+    } catch (const nlohmann::json::parse_error& e) {
+      return fail(gains_path + ": not valid JSON: " + e.what());
+    }
+  }
+  ControllerSpec spec;
+  JsonErrors errors;
+  if (!controller_spec_from_json(section, "controller", &spec, &errors)) return fail("controller refused:\n" + errors.text());
+  if (seed >= 0) f.scenario.seeds = {static_cast<std::uint64_t>(seed)};
+  else f.scenario.seeds.resize(1);
+  fs::create_directories(out);
+  FlightLog<double> log(f.scenario.ticks());
+  const std::vector<SeedResult> r = fly_set(f.scenario, spec.parameters, 1, &log, 0);
+  if (!r[0].ok) return fail(r[0].error);
+  {
+    std::ofstream csv(fs::path(out) / "log.csv");
+    log.write_csv(csv);
+  }
+  nlohmann::json summary = summary_json(controller_name(spec.kind), spec.preset, r[0]);
+  summary["scenario"] = f.name;
+  summary["parameters"] = knobs_to_json(spec.parameters);
+  if (!write_json(fs::path(out) / "summary.json", summary)) return fail("cannot write " + out);
+  std::printf("%s [%s] on %s, seed %llu: RMSe %.4f (x %.4f y %.4f z %.4f psi %.4f)%s; wrote %s/log.csv, summary.json\n",
+              controller_name(spec.kind), spec.preset.c_str(), f.name.c_str(),
+              static_cast<unsigned long long>(r[0].seed), r[0].m.rmse_total, r[0].m.rmse_x, r[0].m.rmse_y,
+              r[0].m.rmse_z, r[0].m.rmse_psi, r[0].m.diverged ? ", DIVERGED" : "", out.c_str());
+  return r[0].m.diverged ? 1 : 0;
+}
+
+int cmd_table1(const std::string& scenario_path, const std::string& out, int threads, bool plots) {
+  ScenarioFile f;
+  std::string error;
+  if (!load_or_builtin(scenario_path, "paper-benchmark", &f, &error)) return fail(error);
+  fs::create_directories(out);
+  std::vector<FlightLog<double>> logs;
+  logs.reserve(3);
+  const Table1 t = run_table1(f, threads, plots ? &logs : nullptr);
+  const std::string md = table1_markdown(t);
+  std::printf("Table I on \"%s\" (%zu seeds, %.0f s each)\n\n%s\n", f.name.c_str(), f.scenario.seeds.size(),
+              f.scenario.duration_s, md.c_str());
+  std::printf("Paper (Table I): ENMPC 0.4982, DOB-CSMC 0.4338, DI-ENMPC 0.3494 (-29.87 %%, -19.46 %%)\n");
+  if (!write_json(fs::path(out) / "table1.json", t.json)) return fail("cannot write " + out + "/table1.json");
+  std::ofstream(fs::path(out) / "table1.md") << md;
+  if (plots) {
+    std::vector<std::pair<std::string, std::string>> files;
+    int i = 0;
+    for (const Table1Row& r : t.rows) {
+      if (r.gains != "tuned") continue;
+      const fs::path csv = fs::path(out) / (std::string(controller_name(r.kind)) + "_tuned_seed" +
+                                            std::to_string(f.scenario.seeds.front()) + ".csv");
+      std::ofstream o(csv);
+      logs[static_cast<std::size_t>(i++)].write_csv(o);
+      files.emplace_back(std::string(controller_name(r.kind)) + " (tuned)", csv.string());
+    }
+    const fs::path script = fs::path(out) / "plots.gp";
+    std::ofstream(script) << plot_script(fs::path(out), files);
+    if (run_gnuplot(script)) std::printf("wrote %s/{positions,attitudes,inputs}.png\n", out.c_str());
+  }
+  std::printf("wrote %s/table1.json and %s/table1.md\n", out.c_str(), out.c_str());
+  return 0;
+}
+
+int cmd_tune(const std::string& scenario_path, const std::string& which, int budget, int threads,
+             const std::string& out, const std::string& header, bool verbose, const std::string& command) {
+  ScenarioFile f;
+  std::string error;
+  if (!load_or_builtin(scenario_path, "tuning", &f, &error)) return fail(error);
+  std::vector<ControllerKind> kinds;
+  if (which == "all") {
+    kinds = {ControllerKind::kDiEnmpc, ControllerKind::kEnmpc, ControllerKind::kDobCsmc};
+  } else {
+    ControllerKind k;
+    if (!controller_from_name(which, &k)) return fail("--controller: \"" + which + "\" is not di-enmpc, enmpc, dob-csmc or all");
+    kinds = {k};
+  }
+  if (!header.empty() && kinds.size() != 3) return fail("--write-header needs --controller all (one budget for all)");
+  fs::create_directories(out);
+  std::vector<TuneResult> results;
+  nlohmann::json record = {{"scenario", scenario_to_json(f)}, {"budget", budget}, {"controllers", nlohmann::json::array()}};
+  for (ControllerKind k : kinds) {
+    ControllerParameters start;
+    preset_parameters(k, k == ControllerKind::kDiEnmpc ? "paper-fixed" : "paper", &start);
+    const TuneResult t = tune(f.scenario, start, budget, threads, verbose);
+    results.push_back(t);
+    std::printf("%s: objective %.5f -> %.5f in %d evaluations; %s\n", controller_name(k), t.start_objective,
+                t.best_objective, t.evaluations, knobs_to_json(t.best).dump().c_str());
+    record["controllers"].push_back({{"controller", controller_name(k)},
+                                     {"start", knobs_to_json(t.start)},
+                                     {"best", knobs_to_json(t.best)},
+                                     {"start_objective", t.start_objective},
+                                     {"best_objective", t.best_objective},
+                                     {"evaluations", t.evaluations},
+                                     {"history", t.history}});
+  }
+  if (!write_json(fs::path(out) / "tune.json", record)) return fail("cannot write " + out + "/tune.json");
+  std::printf("wrote %s/tune.json\n", out.c_str());
+  if (!header.empty()) {
+    if (!write_tuned_header(header, results, f.name, budget, command)) return fail("cannot write " + header);
+    std::printf("wrote %s (rebuild to use the new \"tuned\" presets)\n", header.c_str());
+  }
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"heli-sim: scenarios, the Table I benchmark and gain tuning for helicontrol"};
+  app.require_subcommand(1);
+  const int hw = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+
+  std::string scenario, controller, preset, gains, out = "out/run";
+  long long seed = -1;
+  CLI::App* run = app.add_subcommand("run", "fly one scenario with one controller");
+  run->add_option("--scenario", scenario, "scenario file (JSON, docs/scenarios.md)")->required();
+  run->add_option("--controller", controller, "di-enmpc | enmpc | dob-csmc (default: the scenario's, else di-enmpc)");
+  run->add_option("--preset", preset, "paper | paper-fixed (di-enmpc) | tuned (default: the scenario's, else tuned)");
+  run->add_option("--gains", gains, "JSON object of gain overrides, e.g. {\"eps_t\": 1.2}");
+  run->add_option("--seed", seed, "seed (default: the scenario's first)");
+  run->add_option("--out", out, "output directory")->required();
+
+  std::string t_out = "out/table1";
+  int threads = hw;
+  bool no_plots = false;
+  CLI::App* table1 = app.add_subcommand("table1", "the paper's benchmark: every controller and gain set, all seeds");
+  table1->add_option("--scenario", scenario, "scenario file (default: the built-in paper benchmark)");
+  table1->add_option("--out", t_out, "output directory")->required();
+  table1->add_option("--threads", threads, "worker threads")->check(CLI::Range(1, 64));
+  table1->add_flag("--no-plots", no_plots, "skip the PNG plots");
+
+  std::string which = "all", header, tune_out = "out/tune";
+  int budget = 150;
+  bool verbose = false;
+  CLI::App* tune = app.add_subcommand("tune", "tune the gains on the tuning scenario (same budget for everyone)");
+  tune->add_option("--scenario", scenario, "scenario file (default: the built-in tuning scenario)");
+  tune->add_option("--controller", which, "di-enmpc | enmpc | dob-csmc | all");
+  tune->add_option("--budget", budget, "objective evaluations per controller")->check(CLI::Range(2, 100000));
+  tune->add_option("--threads", threads, "worker threads")->check(CLI::Range(1, 64));
+  tune->add_option("--out", tune_out, "output directory")->required();
+  tune->add_option("--write-header", header, "regenerate the tuned-presets header (needs --controller all)");
+  tune->add_flag("-v,--verbose", verbose, "print every evaluation");
+
+  std::string name = "paper-benchmark";
+  CLI::App* scen = app.add_subcommand("scenario", "print a built-in scenario as a complete JSON file");
+  scen->add_option("--name", name, "paper-benchmark | tuning")->check(CLI::IsMember({"paper-benchmark", "tuning"}));
+
+  CLI11_PARSE(app, argc, argv);
+  if (*scen) return cmd_scenario(name);
+  if (*run) return cmd_run(scenario, controller, preset, gains, seed, out);
+  if (*table1) return cmd_table1(scenario, t_out, threads, !no_plots);
+  std::string command = "heli-sim tune --budget " + std::to_string(budget) + " --out " + tune_out +
+                        " --write-header " + header + (scenario.empty() ? "" : " --scenario " + scenario);
+  return cmd_tune(scenario, which, budget, threads, tune_out, header, verbose, command);
+}

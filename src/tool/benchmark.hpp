@@ -1,0 +1,400 @@
+// The Table I benchmark and the tuning procedure (docs/results.md):
+//  - fly_set: one controller (one gain set) over every seed of a scenario, in parallel;
+//  - table1: every controller and gain set on the benchmark scenario, aggregated over seeds, with
+//    paired improvement percentages (same seed = same wind and noise for every controller);
+//  - tune: Nelder–Mead on log-gains with a fixed evaluation budget, on the tuning scenario.
+#pragma once
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <limits>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "helicontrol/sim/campaign.hpp"
+#include "tool/controllers.hpp"
+#include "tool/nelder_mead.hpp"
+#include "tool/scenario_json.hpp"
+
+namespace helicontrol::tool {
+
+/// Runs fn(i) for i in [0, n) on up to `threads` threads (each i exactly once).
+template <typename Fn> void parallel_for(int n, int threads, Fn&& fn) {
+  threads = std::max(1, std::min(threads, n));
+  if (threads == 1) {
+    for (int i = 0; i < n; ++i) fn(i);
+    return;
+  }
+  std::atomic<int> next{0};
+  std::vector<std::thread> pool;
+  for (int t = 0; t < threads; ++t)
+    pool.emplace_back([&] {
+      for (int i = next++; i < n; i = next++) fn(i);
+    });
+  for (std::thread& th : pool) th.join();
+}
+
+/// The input box every controller's saturation uses: [T_min, M_t] for T_m and +-M_r for u_r.
+struct InputBox4 {
+  Vec4<double> lo = Vec4<double>::Zero();
+  Vec4<double> hi = Vec4<double>::Zero();
+};
+
+inline InputBox4 input_box(const ControllerParameters& p) {
+  InputBox4 b;
+  const auto fill = [&](double T_min, double M_t, const Vec3<double>& M_r) {
+    b.lo << T_min, -M_r(0), -M_r(1), -M_r(2);
+    b.hi << M_t, M_r(0), M_r(1), M_r(2);
+  };
+  if (p.kind == ControllerKind::kDiEnmpc) fill(p.di_enmpc.T_min(), p.di_enmpc.M_t(0), p.di_enmpc.M_r);
+  else if (p.kind == ControllerKind::kEnmpc) fill(p.enmpc.T_min(), p.enmpc.M_t, p.enmpc.M_r);
+  else fill(p.dob_csmc.T_min(), p.dob_csmc.M_t, p.dob_csmc.M_r);
+  return b;
+}
+
+/// Time (s) during which some element of the saturated command sits on its limit (within 1e-9
+/// of the limit's magnitude). The same rule for every controller: DI-ENMPC keeps its DI state
+/// inside the box, so "commanded != saturated" would never count its saturation.
+inline double time_on_limit(const std::vector<LogRow<double>>& rows, const InputBox4& box, double T) {
+  std::int64_t n = 0;
+  for (const LogRow<double>& r : rows) {
+    bool on = false;
+    for (int i = 0; i < 4; ++i) {
+      const double u = r.command.saturated(i);
+      const double tol = 1e-9 * std::max(1.0, std::abs(box.hi(i)));
+      on = on || u <= box.lo(i) + tol || u >= box.hi(i) - tol;
+    }
+    if (on) ++n;
+  }
+  return static_cast<double>(n) * T;
+}
+
+/// One seed's outcome.
+struct SeedResult {
+  std::uint64_t seed = 0;
+  bool ok = false;             ///< the run could be set up (the controller was built)
+  std::string error;           ///< why not
+  FlightMetrics<double> m;
+  double time_on_limit_s = 0;  ///< time_on_limit
+  double ticks_fraction = 0;   ///< ticks run / ticks planned
+};
+
+/// Every seed of `scenario` with `params` (a fresh controller per seed). `logs` (optional) keeps
+/// the whole log of seed index `keep_log_index` for plots.
+inline std::vector<SeedResult> fly_set(const Scenario<double>& scenario, const ControllerParameters& params,
+                                       int threads, FlightLog<double>* kept_log = nullptr, int keep_log_index = 0) {
+  const int n = static_cast<int>(scenario.seeds.size());
+  std::vector<SeedResult> out(static_cast<std::size_t>(n));
+  const InputBox4 box = input_box(params);
+  parallel_for(n, threads, [&](int i) {
+    SeedResult& r = out[static_cast<std::size_t>(i)];
+    r.seed = scenario.seeds[static_cast<std::size_t>(i)];
+    ConfigError e;
+    std::unique_ptr<Controller<double>> c = make_controller(params, &e);
+    if (!c) {
+      r.error = e.message();
+      return;
+    }
+    FlightLog<double> own(kept_log && i == keep_log_index ? 0 : scenario.ticks());
+    FlightLog<double>* log = kept_log && i == keep_log_index ? kept_log : &own;
+    auto run = fly_scenario(scenario, r.seed, *c, log);
+    if (!run.ok()) {
+      r.error = run.error().message();
+      return;
+    }
+    r.ok = true;
+    r.m = run->metrics;
+    r.time_on_limit_s = time_on_limit(log->rows(), box, scenario.control_period);
+    r.ticks_fraction = static_cast<double>(run->run.ticks_run) / static_cast<double>(scenario.ticks());
+  });
+  return out;
+}
+
+/// The tuning objective of one gain set: the mean over the tuning seeds of the paper's RMSe
+/// (whole run); a diverged run scores 10 + 10 (1 - fraction of the run completed), worse than any
+/// completed flight; parameters the controller refuses score 1000.
+inline double tuning_objective(const std::vector<SeedResult>& runs) {
+  double sum = 0;
+  for (const SeedResult& r : runs) {
+    if (!r.ok) return 1000.0;
+    sum += r.m.diverged ? 10.0 + 10.0 * (1.0 - r.ticks_fraction) : r.m.rmse_total;
+  }
+  return sum / static_cast<double>(runs.size());
+}
+
+struct TuneResult {
+  ControllerParameters start, best;
+  double start_objective = 0, best_objective = 0;
+  int evaluations = 0;
+  std::vector<double> history;
+};
+
+/// Tunes every knob of `start.kind` on `scenario` (log-scale Nelder–Mead, initial steps of 0.5
+/// in ln, i.e. a factor 1.65) with `budget` objective evaluations.
+inline TuneResult tune(const Scenario<double>& scenario, const ControllerParameters& start, int budget, int threads,
+                       bool verbose) {
+  const std::vector<Knob> ks = knobs(start.kind);
+  std::vector<double> x0, step, lo, hi;
+  for (const Knob& k : ks) {
+    x0.push_back(std::log(std::min(std::max(k.get(start), k.lo), k.hi)));
+    step.push_back(0.5);
+    lo.push_back(std::log(k.lo));
+    hi.push_back(std::log(k.hi));
+  }
+  const auto with = [&](const std::vector<double>& x) {
+    ControllerParameters p = start;
+    for (std::size_t i = 0; i < ks.size(); ++i) ks[i].set(&p, std::exp(x[i]));
+    return p;
+  };
+  int count = 0;
+  const auto objective = [&](const std::vector<double>& x) {
+    const ControllerParameters p = with(x);
+    const double J = validate(p).ok() ? tuning_objective(fly_set(scenario, p, threads)) : 1000.0;
+    ++count;
+    if (verbose) {
+      std::fprintf(stderr, "tune %s %3d/%d J = %.5f  ", controller_name(start.kind), count, budget, J);
+      for (std::size_t i = 0; i < ks.size(); ++i) std::fprintf(stderr, " %s=%.4g", ks[i].key, std::exp(x[i]));
+      std::fprintf(stderr, "\n");
+    }
+    return J;
+  };
+  NelderMeadOptions o;
+  o.max_evaluations = budget;
+  const NelderMeadResult r = nelder_mead(objective, x0, step, lo, hi, o);
+  TuneResult t;
+  t.start = start;
+  t.best = with(r.x);
+  t.best_objective = r.f;
+  t.start_objective = r.history.empty() ? 0.0 : r.history.front();
+  t.evaluations = r.evaluations;
+  t.history = r.history;
+  return t;
+}
+
+/// Writes include/helicontrol/control/tuned_presets.hpp from three tuning results.
+inline bool write_tuned_header(const std::string& path, const std::vector<TuneResult>& results,
+                               const std::string& scenario_name, int budget, const std::string& command) {
+  std::ofstream o(path);
+  if (!o) return false;
+  o << "// The \"tuned\" presets of the three controllers. GENERATED by\n//   " << command
+    << "\n// Do not edit by hand: rerun the command (docs/results.md, \"Tuning\").\n//\n"
+    << "// Procedure: Nelder–Mead on the natural logarithm of every listed gain, from the start preset, "
+       "with\n// the same budget of "
+    << budget << " objective evaluations for every controller, on the tuning scenario \"" << scenario_name
+    << "\"\n// (sim/scenario.hpp Scenario::tuning(): not the benchmark flight). Objective: the mean over the\n"
+       "// tuning seeds of the paper's RMSe; a diverged run scores 10 + 10 x (fraction of the run missed).\n"
+       "#pragma once\n\n#include \"helicontrol/control/di_enmpc.hpp\"\n#include \"helicontrol/control/dob_csmc.hpp\"\n"
+       "#include \"helicontrol/control/enmpc_dob.hpp\"\n\nnamespace helicontrol {\n";
+  char line[256];
+  for (const TuneResult& t : results) {
+    const char* fn = t.best.kind == ControllerKind::kDiEnmpc ? "tuned_di_enmpc_parameters"
+                     : t.best.kind == ControllerKind::kEnmpc ? "tuned_enmpc_parameters"
+                                                              : "tuned_dob_csmc_parameters";
+    const char* type = t.best.kind == ControllerKind::kDiEnmpc ? "DiEnmpcParameters"
+                       : t.best.kind == ControllerKind::kEnmpc ? "EnmpcDobParameters"
+                                                                : "DobCsmcParameters";
+    const char* base = t.best.kind == ControllerKind::kDiEnmpc ? "paper_fixed" : "paper";
+    std::snprintf(line, sizeof line, "\n/// %s: objective %.5f after %d evaluations (start, the %s preset: %.5f).\n",
+                  controller_name(t.best.kind), t.best_objective, t.evaluations, base, t.start_objective);
+    o << line << "template <typename S> " << type << "<S> " << fn << "() {\n  " << type << "<S> p = " << type
+      << "<S>::" << base << "();\n";
+    for (const Knob& k : knobs(t.best.kind)) {
+      std::snprintf(line, sizeof line, k.cpp, k.get(t.best));
+      o << "  " << line << "\n";
+    }
+    o << "  return p;\n}\n";
+  }
+  o << "\n}  // namespace helicontrol\n";
+  return static_cast<bool>(o);
+}
+
+// ---- Table I -----------------------------------------------------------------------------------
+
+struct Table1Row {
+  ControllerKind kind;
+  std::string gains;
+  std::vector<SeedResult> seeds;
+  int diverged = 0;
+};
+
+/// The rows of Table I: every controller with each of its presets.
+inline std::vector<std::pair<ControllerKind, std::string>> table1_sets() {
+  std::vector<std::pair<ControllerKind, std::string>> sets;
+  for (ControllerKind k : {ControllerKind::kDiEnmpc, ControllerKind::kEnmpc, ControllerKind::kDobCsmc})
+    for (const std::string& p : preset_names(k)) sets.emplace_back(k, p);
+  return sets;
+}
+
+/// The paired comparisons reported: DI-ENMPC against each baseline, gain set against gain set.
+inline std::vector<std::pair<std::string, std::string>> table1_comparisons() {
+  return {{"di-enmpc/tuned", "enmpc/tuned"},
+          {"di-enmpc/tuned", "dob-csmc/tuned"},
+          {"di-enmpc/paper-fixed", "enmpc/paper"},
+          {"di-enmpc/paper-fixed", "dob-csmc/paper"}};
+}
+
+inline std::string row_id(const Table1Row& r) { return std::string(controller_name(r.kind)) + "/" + r.gains; }
+
+template <typename F> nlohmann::json stat_json(const Table1Row& row, F&& f) {
+  std::vector<double> v;
+  for (const SeedResult& s : row.seeds) v.push_back(f(s));
+  const MeanStd ms = mean_std(v.data(), static_cast<int>(v.size()));
+  return {{"mean", ms.mean}, {"std", ms.std}};
+}
+
+inline nlohmann::json row_json(const Table1Row& row) {
+  nlohmann::json j;
+  j["controller"] = controller_name(row.kind);
+  j["gains"] = row.gains;
+  j["seeds"] = row.seeds.size();
+  j["diverged_runs"] = row.diverged;
+  const auto put = [&](const char* key, auto f) {
+    const nlohmann::json s = stat_json(row, f);
+    j[std::string(key) + "_mean"] = s["mean"];
+    j[std::string(key) + "_std"] = s["std"];
+  };
+  put("rmse_total", [](const SeedResult& s) { return s.m.rmse_total; });
+  put("rmse_total_excl", [](const SeedResult& s) { return s.m.rmse_total_excl; });
+  put("rmse_x", [](const SeedResult& s) { return s.m.rmse_x; });
+  put("rmse_y", [](const SeedResult& s) { return s.m.rmse_y; });
+  put("rmse_z", [](const SeedResult& s) { return s.m.rmse_z; });
+  put("rmse_psi", [](const SeedResult& s) { return s.m.rmse_psi; });
+  put("rate_T_m", [](const SeedResult& s) { return s.m.command_rate_rms[0]; });
+  put("rate_T_t", [](const SeedResult& s) { return s.m.command_rate_rms[1]; });
+  put("rate_a1s", [](const SeedResult& s) { return s.m.command_rate_rms[2]; });
+  put("rate_b1s", [](const SeedResult& s) { return s.m.command_rate_rms[3]; });
+  put("peak_tilt_rad", [](const SeedResult& s) { return s.m.peak_tilt_rad; });
+  put("time_on_limit_s", [](const SeedResult& s) { return s.time_on_limit_s; });
+  nlohmann::json per = nlohmann::json::array();
+  for (const SeedResult& s : row.seeds)
+    per.push_back({{"seed", s.seed},
+                   {"rmse_total", s.m.rmse_total},
+                   {"rmse_total_excl", s.m.rmse_total_excl},
+                   {"diverged", s.m.diverged},
+                   {"divergence_time_s", s.m.divergence_time_s}});
+  j["per_seed"] = per;
+  return j;
+}
+
+/// Paired improvement of `ours` over `base` (percent, per seed, then mean and std); null entries
+/// when either run diverged.
+inline nlohmann::json comparison_json(const Table1Row& ours, const Table1Row& base, bool excl) {
+  std::vector<double> v;
+  nlohmann::json per = nlohmann::json::array();
+  bool all = true;
+  for (std::size_t i = 0; i < ours.seeds.size() && i < base.seeds.size(); ++i) {
+    const SeedResult &a = ours.seeds[i], &b = base.seeds[i];
+    if (a.m.diverged || b.m.diverged) {
+      all = false;
+      per.push_back(nullptr);
+      continue;
+    }
+    const double p = paired_improvement_percent(excl ? a.m.rmse_total_excl : a.m.rmse_total,
+                                                excl ? b.m.rmse_total_excl : b.m.rmse_total);
+    v.push_back(p);
+    per.push_back(p);
+  }
+  const MeanStd ms = mean_std(v.data(), static_cast<int>(v.size()));
+  nlohmann::json j = {{"per_seed", per}};
+  if (all && !v.empty()) {
+    j["mean"] = ms.mean;
+    j["std"] = ms.std;
+  } else {
+    j["mean"] = nullptr;
+    j["std"] = nullptr;
+  }
+  return j;
+}
+
+struct Table1 {
+  std::vector<Table1Row> rows;
+  nlohmann::json json;
+};
+
+/// Flies every set; keeps the first seed's log of the three "tuned" rows for plots.
+inline Table1 run_table1(const ScenarioFile& file, int threads, std::vector<FlightLog<double>>* plot_logs) {
+  Table1 t;
+  const Scenario<double>& s = file.scenario;
+  for (const auto& set : table1_sets()) {
+    ControllerParameters p;
+    preset_parameters(set.first, set.second, &p);
+    FlightLog<double>* keep = nullptr;
+    if (plot_logs && set.second == "tuned") {
+      plot_logs->emplace_back(s.ticks());
+      keep = &plot_logs->back();
+    }
+    Table1Row row{set.first, set.second, fly_set(s, p, threads, keep, 0), 0};
+    for (const SeedResult& r : row.seeds) row.diverged += (!r.ok || r.m.diverged) ? 1 : 0;
+    t.rows.push_back(row);
+  }
+  nlohmann::json rows = nlohmann::json::array();
+  for (const Table1Row& r : t.rows) rows.push_back(row_json(r));
+  nlohmann::json comps = nlohmann::json::array();
+  const auto find = [&](const std::string& id) -> const Table1Row* {
+    for (const Table1Row& r : t.rows)
+      if (row_id(r) == id) return &r;
+    return nullptr;
+  };
+  for (const auto& c : table1_comparisons()) {
+    const Table1Row *a = find(c.first), *b = find(c.second);
+    if (!a || !b) continue;
+    comps.push_back({{"ours", c.first},
+                     {"baseline", c.second},
+                     {"improvement_percent", comparison_json(*a, *b, false)},
+                     {"improvement_percent_excl", comparison_json(*a, *b, true)}});
+  }
+  t.json = {{"scenario", scenario_to_json(file)},
+            {"rows", rows},
+            {"comparisons", comps},
+            {"paper",
+             {{"rmse_total", {{"enmpc", 0.4982}, {"dob-csmc", 0.4338}, {"di-enmpc", 0.3494}}},
+              {"improvement_percent", {{"vs enmpc", 29.87}, {"vs dob-csmc", 19.46}}}}}};
+  return t;
+}
+
+inline std::string fmt(const char* f, double a, double b = 0) {
+  char s[64];
+  std::snprintf(s, sizeof s, f, a, b);
+  return s;
+}
+
+/// The table as Markdown (what `heli-sim table1` prints and docs/results.md embeds).
+inline std::string table1_markdown(const Table1& t) {
+  std::string md;
+  md += "| controller | gains | RMSe (paper's sum) | RMSe excl. step | e_x | e_y | e_z | e_psi | "
+        "T_m rate (N/s) | T_t rate (N/s) | a1s rate (rad/s) | b1s rate (rad/s) | peak tilt (rad) | on limit (s) | "
+        "diverged |\n";
+  md += "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+  for (const nlohmann::json& r : t.json["rows"]) {
+    const auto ms = [&](const char* k, const char* f = "%.4f ± %.4f") {
+      return fmt(f, r[std::string(k) + "_mean"].get<double>(), r[std::string(k) + "_std"].get<double>());
+    };
+    const auto m = [&](const char* k, const char* f = "%.4f") { return fmt(f, r[std::string(k) + "_mean"].get<double>()); };
+    md += "| " + r["controller"].get<std::string>() + " | " + r["gains"].get<std::string>() + " | " +
+          ms("rmse_total") + " | " + ms("rmse_total_excl") + " | " + m("rmse_x") + " | " + m("rmse_y") + " | " +
+          m("rmse_z") + " | " + m("rmse_psi") + " | " + m("rate_T_m", "%.2f") + " | " + m("rate_T_t", "%.2f") +
+          " | " + m("rate_a1s", "%.3f") + " | " + m("rate_b1s", "%.3f") + " | " + m("peak_tilt_rad", "%.3f") +
+          " | " + m("time_on_limit_s", "%.2f") + " | " + std::to_string(r["diverged_runs"].get<int>()) + "/" +
+          std::to_string(r["seeds"].get<int>()) + " |\n";
+  }
+  md += "\nPaired improvement of the paper's RMSe (100 (baseline − ours) / baseline, per seed, mean ± std; "
+        "positive: DI-ENMPC better):\n\n| DI-ENMPC gains | baseline | whole run | excl. step | paper |\n"
+        "|---|---|---|---|---|\n";
+  for (const nlohmann::json& c : t.json["comparisons"]) {
+    const auto cell = [&](const nlohmann::json& x) {
+      return x["mean"].is_null() ? std::string("n/a (a run diverged)")
+                                 : fmt("%+.2f %% ± %.2f", x["mean"].get<double>(), x["std"].get<double>());
+    };
+    const std::string base = c["baseline"].get<std::string>();
+    const std::string paper = base.rfind("enmpc", 0) == 0 ? "+29.87 %" : "+19.46 %";
+    md += "| " + c["ours"].get<std::string>() + " | " + base + " | " + cell(c["improvement_percent"]) + " | " +
+          cell(c["improvement_percent_excl"]) + " | " + paper + " |\n";
+  }
+  return md;
+}
+
+}  // namespace helicontrol::tool
