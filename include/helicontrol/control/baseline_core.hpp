@@ -154,7 +154,7 @@ inline const char* name(char* buf, int size, const char* prefix, const char* fie
 }  // namespace baseline_detail
 
 /// Smallest |det G| accepted, relative to its hover value: ζ1² cos φ ≥ kMinDecouplingRatio (m g)².
-/// At the thrust floor T_min = 0.2 m g this refuses cos φ < 2.5e-3 (|φ| within 0.15° of π/2).
+/// At the thrust floor T_min = 0.2 m g this refuses cos φ < 2.5e-3 (|φ| within 0.14° of π/2).
 template <typename S> constexpr S kMinDecouplingRatio = S(1e-4);
 
 /// True when G is safely invertible: ζ1 > 0, cos φ > 0 and ζ1² cos φ ≥ kMinDecouplingRatio (m g)²,
