@@ -7,6 +7,7 @@
 #include <fstream>
 
 #include "helicontrol/control/di_enmpc.hpp"
+#include "helicontrol/control/tuned_presets.hpp"
 #include "helicontrol/sim/scenario_presets.hpp"
 
 namespace example {
@@ -22,6 +23,7 @@ inline SimulationConfig<double> benchmark_like_config(double seconds, std::uint6
 inline bool preset_by_name(const char* name, DiEnmpcParameters<double>* p) {
   if (std::strcmp(name, "paper") == 0) *p = DiEnmpcParameters<double>::paper();
   else if (std::strcmp(name, "paper-fixed") == 0) *p = DiEnmpcParameters<double>::paper_fixed();
+  else if (std::strcmp(name, "tuned") == 0) *p = tuned_di_enmpc_parameters<double>();
   else return false;
   return true;
 }
@@ -32,7 +34,7 @@ int fly(const char* label, const char* preset, const SimulationConfig<double>& c
         const char* csv_path) {
   DiEnmpcParameters<double> params;
   if (!preset_by_name(preset, &params)) {
-    std::fprintf(stderr, "%s: unknown preset '%s' (paper, paper-fixed)\n", label, preset);
+    std::fprintf(stderr, "%s: unknown preset '%s' (paper, paper-fixed, tuned)\n", label, preset);
     return 2;
   }
   auto controller = DiEnmpcController<double>::create(params);

@@ -1,7 +1,7 @@
 // DI-ENMPC on the paper's circle: hold at (0, 0, -3.5) until t_c, then x = 2 cos 0.4t',
 // y = 2 sin 0.4t', z -> -4 through a second-order low-pass, psi = 0 (METHOD §7).
 //
-//   paper_circle [out.csv] [preset: paper-fixed | paper] [seconds] [t_c]
+//   paper_circle [out.csv] [preset: paper-fixed | paper | tuned] [seconds] [t_c]
 //   scripts/plot_flight.sh out.csv out.png
 #include <cstdlib>
 

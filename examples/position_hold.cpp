@@ -1,6 +1,6 @@
 // DI-ENMPC holding (0, 0, -3.5), psi = 0, on the perturbed truth plant in wind with a gust at 20 s.
 //
-//   position_hold [out.csv] [preset: paper-fixed | paper] [seconds]
+//   position_hold [out.csv] [preset: paper-fixed | paper | tuned] [seconds]
 //   scripts/plot_flight.sh out.csv out.png
 #include <cstdlib>
 

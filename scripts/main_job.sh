@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
-# The README's main job: installs what is missing, builds, flies DI-ENMPC on the paper's circle and
-# on position hold (perturbed plant, wind, gust, sensor noise), and writes logs and plots to out/.
-# Until the baselines and the Table I benchmark exist (docs/results.md), these flights are the job.
+# The README's main job: installs what is missing, builds, and runs the paper's Table I benchmark
+# (`heli-sim table1`: DI-ENMPC, ENMPC+DOB and DOB-CSMC with every gain set, five paired seeds of
+# the perturbed, windy, noisy flight of docs/results.md). Prints the table; writes
+# out/table1/table1.json, table1.md, the first seed's logs (CSV) and positions.png,
+# attitudes.png, inputs.png.
 # Usage: scripts/main_job.sh [build-dir]
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -9,11 +11,5 @@ build=${1:-build-main}
 bash scripts/install_deps.sh gnuplot-nox
 cmake -S . -B "$build" -DCMAKE_BUILD_TYPE=Release -DHELICONTROL_BUILD_TESTS=OFF
 cmake --build "$build" -j "$(nproc)"
-mkdir -p out
-"$build/examples/paper_circle" out/paper_circle.csv paper-fixed 60 10
-"$build/examples/position_hold" out/position_hold.csv paper-fixed 40
-"$build/examples/open_loop_trim" out/open_loop_trim.csv 20
-bash scripts/plot_flight.sh out/paper_circle.csv out/paper_circle.png "DI-ENMPC (paper-fixed), paper circle"
-bash scripts/plot_flight.sh out/position_hold.csv out/position_hold.png "DI-ENMPC (paper-fixed), position hold"
-bash scripts/plot_flight.sh out/open_loop_trim.csv out/open_loop_trim.png "open loop at the plant trim"
-echo "main_job: logs (CSV) and plots (PNG) in out/"
+"$build/src/heli-sim" table1 --out out/table1
+echo "main_job: the table above is in out/table1/table1.md (and .json); plots: out/table1/*.png"

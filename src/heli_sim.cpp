@@ -105,12 +105,12 @@ std::string plot_script(const fs::path& dir, const std::vector<std::pair<std::st
       s += "set ylabel '" + std::string(c.label) + "'\nplot ";
       std::string sep;
       if (c.reference > 0) {
-        s += "'" + logs.front().second + "' every ::1 using 2:" + std::to_string(c.reference) +
+        s += "'" + logs.front().second + "' every 5::1 using 2:" + std::to_string(c.reference) +
              " with lines lw 2 lc rgb 'black' title 'reference'";
         sep = ", ";
       }
       for (const auto& l : logs) {
-        s += sep + "'" + l.second + "' every ::1 using 2:" + std::to_string(c.column) + " with lines title '" +
+        s += sep + "'" + l.second + "' every 5::1 using 2:" + std::to_string(c.column) + " with lines title '" +
              l.first + "'";
         sep = ", ";
       }
@@ -282,7 +282,7 @@ int main(int argc, char** argv) {
   table1->add_flag("--no-plots", no_plots, "skip the PNG plots");
 
   std::string which = "all", header, tune_out = "out/tune";
-  int budget = 150;
+  int budget = 400;
   bool verbose = false;
   CLI::App* tune = app.add_subcommand("tune", "tune the gains on the tuning scenario (same budget for everyone)");
   tune->add_option("--scenario", scenario, "scenario file (default: the built-in tuning scenario)");

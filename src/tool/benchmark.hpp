@@ -229,12 +229,13 @@ inline std::vector<std::pair<ControllerKind, std::string>> table1_sets() {
   return sets;
 }
 
-/// The paired comparisons reported: DI-ENMPC against each baseline, gain set against gain set.
+/// The paired comparisons reported: DI-ENMPC against each baseline, tuned against tuned, the
+/// printed gains against the printed gains, and tuned DI-ENMPC against the baselines' printed
+/// gains (which fly the benchmark better than their tuned ones: docs/results.md).
 inline std::vector<std::pair<std::string, std::string>> table1_comparisons() {
-  return {{"di-enmpc/tuned", "enmpc/tuned"},
-          {"di-enmpc/tuned", "dob-csmc/tuned"},
-          {"di-enmpc/paper-fixed", "enmpc/paper"},
-          {"di-enmpc/paper-fixed", "dob-csmc/paper"}};
+  return {{"di-enmpc/tuned", "enmpc/tuned"},       {"di-enmpc/tuned", "dob-csmc/tuned"},
+          {"di-enmpc/paper-fixed", "enmpc/paper"}, {"di-enmpc/paper-fixed", "dob-csmc/paper"},
+          {"di-enmpc/tuned", "enmpc/paper"},       {"di-enmpc/tuned", "dob-csmc/paper"}};
 }
 
 inline std::string row_id(const Table1Row& r) { return std::string(controller_name(r.kind)) + "/" + r.gains; }
@@ -374,13 +375,17 @@ inline std::string table1_markdown(const Table1& t) {
       return fmt(f, r[std::string(k) + "_mean"].get<double>(), r[std::string(k) + "_std"].get<double>());
     };
     const auto m = [&](const char* k, const char* f = "%.4f") { return fmt(f, r[std::string(k) + "_mean"].get<double>()); };
-    md += "| " + r["controller"].get<std::string>() + " | " + r["gains"].get<std::string>() + " | " +
-          ms("rmse_total") + " | " + ms("rmse_total_excl") + " | " + m("rmse_x") + " | " + m("rmse_y") + " | " +
-          m("rmse_z") + " | " + m("rmse_psi") + " | " + m("rate_T_m", "%.2f") + " | " + m("rate_T_t", "%.2f") +
+    const std::string mark = r["diverged_runs"].get<int>() > 0 ? "† " : "";
+    md += "| " + r["controller"].get<std::string>() + " | " + r["gains"].get<std::string>() + " | " + mark +
+          ms("rmse_total") + " | " + mark + ms("rmse_total_excl") + " | " + m("rmse_x") + " | " + m("rmse_y") +
+          " | " + m("rmse_z") + " | " + m("rmse_psi") + " | " + m("rate_T_m", "%.2f") + " | " + m("rate_T_t", "%.2f") +
           " | " + m("rate_a1s", "%.3f") + " | " + m("rate_b1s", "%.3f") + " | " + m("peak_tilt_rad", "%.3f") +
           " | " + m("time_on_limit_s", "%.2f") + " | " + std::to_string(r["diverged_runs"].get<int>()) + "/" +
           std::to_string(r["seeds"].get<int>()) + " |\n";
   }
+  md += "\nMeans ± sample standard deviations over the seeds. Errors in m (e_psi in rad); rates are RMS of the "
+        "applied command's change per second; \"on limit\": time with a saturated command element at its bound. "
+        "† a run diverged: its figures cover the ticks before the divergence only.\n";
   md += "\nPaired improvement of the paper's RMSe (100 (baseline − ours) / baseline, per seed, mean ± std; "
         "positive: DI-ENMPC better):\n\n| DI-ENMPC gains | baseline | whole run | excl. step | paper |\n"
         "|---|---|---|---|---|\n";
