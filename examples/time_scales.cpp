@@ -6,6 +6,7 @@
 #include <cstdio>
 
 #include "helicontrol/control/di_enmpc.hpp"
+#include "helicontrol/control/tuned_presets.hpp"
 
 int main() {
   using namespace helicontrol;
@@ -14,7 +15,8 @@ int main() {
     DiEnmpcParameters<double> p;
   };
   const Preset presets[] = {{"paper", DiEnmpcParameters<double>::paper()},
-                            {"paper-fixed", DiEnmpcParameters<double>::paper_fixed()}};
+                            {"paper-fixed", DiEnmpcParameters<double>::paper_fixed()},
+                            {"tuned", tuned_di_enmpc_parameters<double>()}};
   for (const Preset& preset : presets) {
     const auto& p = preset.p;
     std::printf("preset %s: eps_t %.3f s, eps_r %.3f s, eps2 (z, xy) %.3f %.3f, eps3 %.3f, eps4 %.3f, "

@@ -32,6 +32,7 @@ helicontrol_add_test_binary(test_environment environment)
 helicontrol_add_test_binary(test_control control)
 helicontrol_add_test_binary(test_estimate estimate)
 helicontrol_add_test_binary(test_tool tool)
+helicontrol_add_test_binary(test_safety safety)
 # The Table I regression guard: the whole benchmark, so under its own label (ctest -L benchmark).
 helicontrol_add_test_binary(test_benchmark benchmark benchmark)
 if(TARGET test_benchmark)
@@ -39,3 +40,7 @@ if(TARGET test_benchmark)
 endif()
 
 add_subdirectory(package)
+# Google Benchmark timings (label "bench", never part of the default test command).
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench/CMakeLists.txt)
+  add_subdirectory(bench)
+endif()

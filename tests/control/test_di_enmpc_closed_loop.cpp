@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include "helicontrol/control/di_enmpc.hpp"
+#include "helicontrol/control/tuned_presets.hpp"
 #include "helicontrol/sim/paper_profile.hpp"
 #include "helicontrol/sim/scenario_presets.hpp"
 
@@ -149,6 +150,18 @@ TEST(DiEnmpcFinding, PaperFixedRollLimitCycleWithAStiffHub) {
   faster.alpha_r = Vec3<double>::Constant(0.3);
   const FlightSummary cured = fly(faster, uncertain_config(30, 1.0, 1), kHoldFn, 10.0);
   EXPECT_LT(cured.rms_roll_rate, 0.1);
+}
+
+TEST(DiEnmpcClosedLoop, TunedPresetHoldsAStiffHubWithoutTheRollLimitCycle) {
+  // The tuned preset (control/tuned_presets.hpp, docs/results.md) on the plant where paper-fixed
+  // limit-cycles (K_beta = 1 N m/rad; the tuning flight used 1.5).
+  for (std::uint64_t seed : {1u, 2u}) {
+    const FlightSummary s = fly(tuned_di_enmpc_parameters<double>(), uncertain_config(30, 1.0, seed), kHoldFn, 10.0);
+    EXPECT_FALSE(s.run.diverged);
+    EXPECT_TRUE(s.commands_in_box);
+    EXPECT_LT(s.rms_roll_rate, 0.15) << "seed " << seed;  // measured 0.105 and 0.109; paper-fixed > 1
+    EXPECT_LT(s.max_position_error_after, 0.15) << "seed " << seed;
+  }
 }
 
 // ---- construction ------------------------------------------------------------------------------
