@@ -6,6 +6,9 @@
 //   heli-sim tune [--controller NAME|all] [--scenario FILE] [--budget N] [--threads N] --out DIR
 //                 [--write-header FILE]
 //   heli-sim scenario --name paper-benchmark|tuning      (prints the built-in scenario as JSON)
+//   heli-sim campaign --file FILE --out DIR [--threads N] [--shard i/n]
+//   heli-sim merge --out DIR PART.json...                 (merges the shards of one campaign)
+//   heli-sim roa --out DIR [--threads N] [--no-plots]
 //
 // Exit codes: 0 success, 1 a run diverged (run) or a write failed, 2 bad input.
 #include <cstdio>
@@ -14,11 +17,12 @@
 #include <fstream>
 #include <iostream>
 #include <string>
+#include <set>
 #include <thread>
 
 #include <CLI/CLI.hpp>
 
-#include "tool/benchmark.hpp"
+#include "tool/campaigns.hpp"
 
 namespace {
 
@@ -255,6 +259,142 @@ int cmd_tune(const std::string& scenario_path, const std::string& which, int bud
   return 0;
 }
 
+
+bool parse_shard(const std::string& text, int* shard, int* count) {
+  const std::size_t slash = text.find('/');
+  if (slash == std::string::npos) return false;
+  try {
+    *shard = std::stoi(text.substr(0, slash));
+    *count = std::stoi(text.substr(slash + 1));
+  } catch (const std::exception&) {
+    return false;
+  }
+  return *count >= 1 && *shard >= 0 && *shard < *count;
+}
+
+std::vector<std::string> ids_of(const std::vector<ControllerSet>& sets) {
+  std::vector<std::string> ids;
+  for (const ControllerSet& c : sets) ids.push_back(c.id());
+  return ids;
+}
+
+/// Writes campaign.json (records and summary) and campaign.md; prints the table.
+int finish_campaign(const fs::path& out, const std::string& name, const nlohmann::json& header, nlohmann::json runs,
+                    const std::vector<std::string>& ids) {
+  std::sort(runs.begin(), runs.end(),
+            [](const nlohmann::json& a, const nlohmann::json& b) { return a["index"] < b["index"]; });
+  const nlohmann::json summary = campaign_summary(runs, ids);
+  nlohmann::json j = header;
+  j["controllers"] = ids;
+  j["summary"] = summary;
+  j["runs"] = runs;
+  fs::create_directories(out);
+  if (!write_json(out / "campaign.json", j)) return fail("cannot write " + (out / "campaign.json").string());
+  const std::string md = campaign_markdown(name, summary);
+  std::ofstream(out / "campaign.md") << md;
+  std::printf("%s\nwrote %s/campaign.json and campaign.md\n", md.c_str(), out.string().c_str());
+  return 0;
+}
+
+int cmd_campaign(const std::string& file, const std::string& out, int threads, const std::string& shard_text) {
+  CampaignFile f;
+  JsonErrors errors;
+  if (!load_campaign_file(file, &f, &errors)) return fail("campaign " + file + " refused:\n" + errors.text());
+  int shard = 0, count = 1;
+  if (!shard_text.empty() && !parse_shard(shard_text, &shard, &count))
+    return fail("--shard: \"" + shard_text + "\" is not i/n with 0 <= i < n");
+  const nlohmann::json runs = run_campaign(f, threads, shard, count);
+  const nlohmann::json header = {{"name", f.name},
+                                 {"description", f.description},
+                                 {"file", file},
+                                 {"runs_planned", f.runs},
+                                 {"seed", f.seed},
+                                 {"shard", std::to_string(shard) + "/" + std::to_string(count)},
+                                 {"scenario", scenario_to_json(f.base)}};
+  return finish_campaign(out, f.name, header, runs, ids_of(f.controllers));
+}
+
+int cmd_merge(const std::vector<std::string>& parts, const std::string& out) {
+  nlohmann::json header, runs = nlohmann::json::array();
+  std::vector<std::string> ids;
+  for (const std::string& p : parts) {
+    std::ifstream in(p);
+    if (!in) return fail("cannot open " + p);
+    nlohmann::json j;
+    try {
+      j = nlohmann::json::parse(in);
+    } catch (const nlohmann::json::parse_error& e) {
+      return fail(p + ": not valid JSON: " + e.what());
+    }
+    nlohmann::json h = j;
+    h.erase("runs");
+    h.erase("summary");
+    h.erase("shard");
+    if (header.is_null()) {
+      header = h;
+      ids = j["controllers"].get<std::vector<std::string>>();
+    } else if (h != header) {
+      return fail(p + ": not a shard of the same campaign as " + parts.front());
+    }
+    for (const nlohmann::json& r : j["runs"]) runs.push_back(r);
+  }
+  std::set<int> seen;
+  for (const nlohmann::json& r : runs)
+    if (!seen.insert(r["index"].get<int>()).second) return fail("run " + r["index"].dump() + " appears twice");
+  header["shard"] = "merged";
+  return finish_campaign(out, header["name"].get<std::string>(), header, runs, ids);
+}
+
+/// Heat maps of the region-of-attraction grids: one PNG per grid, one panel per controller set
+/// (1 = converged, 0 = not).
+void roa_plots(const fs::path& dir, const nlohmann::json& grids) {
+  std::string gp = "set terminal pngcairo size 1800,1000 noenhanced\nset palette defined (0 '#d7301f', 1 '#1a9850')\n"
+                   "set cbrange [0:1]\nunset colorbox\n";
+  for (const nlohmann::json& g : grids) {
+    const std::string name = g["grid"].get<std::string>();
+    const std::size_t n = g["controllers"].size();
+    gp += "set output '" + (dir / ("roa_" + name + ".png")).string() + "'\nset multiplot layout 2," +
+          std::to_string((n + 1) / 2) + " title 'Region of attraction: " + name + " (green: converged)'\n";
+    for (auto it = g["controllers"].begin(); it != g["controllers"].end(); ++it) {
+      const fs::path data = dir / ("roa_" + name + "_" + std::string(it.key()).replace(it.key().find('/'), 1, "_") + ".dat");
+      std::ofstream d(data);
+      for (const nlohmann::json& c : it.value()["cells"])
+        d << c["x"].get<double>() << " " << c["y"].get<double>() << " " << (c["converged"].get<bool>() ? 1 : 0) << "\n";
+      gp += "set title '" + it.key() + fmt(" (%.0f %%)", 100 * it.value()["converged_fraction"].get<double>()) +
+            "'\nset xlabel '" + g["x_label"].get<std::string>() + "'\nset ylabel '" + g["y_label"].get<std::string>() +
+            "'\nplot '" + data.string() + "' using 1:2:3 with points pt 5 ps 3 palette notitle\n";
+    }
+    gp += "unset multiplot\n";
+  }
+  const fs::path script = dir / "roa.gp";
+  std::ofstream(script) << gp;
+  if (run_gnuplot(script)) std::printf("wrote %s/roa_*.png\n", dir.string().c_str());
+}
+
+int cmd_roa(const std::string& out, int threads, bool plots) {
+  const std::vector<ControllerSet> sets = default_controller_sets();
+  const nlohmann::json grids = run_roa(sets, threads);
+  fs::create_directories(out);
+  std::string md = "| grid | cells |";
+  for (const ControllerSet& c : sets) md += " " + c.id() + " |";
+  md += "\n|---|---|";
+  for (std::size_t i = 0; i < sets.size(); ++i) md += "---|";
+  md += "\n";
+  for (const nlohmann::json& g : grids) {
+    md += "| " + g["grid"].get<std::string>() + " | " + std::to_string(g["xs"].size() * g["ys"].size()) + " |";
+    for (const ControllerSet& c : sets)
+      md += fmt(" %.0f %% |", 100 * g["controllers"][c.id()]["converged_fraction"].get<double>());
+    md += "\n";
+  }
+  if (!write_json(fs::path(out) / "roa.json", {{"base", scenario_to_json(ScenarioFile{"roa-base", "", roa_base(), {}})},
+                                               {"grids", grids}}))
+    return fail("cannot write " + out + "/roa.json");
+  std::ofstream(fs::path(out) / "roa.md") << md;
+  std::printf("Converged fraction per grid:\n\n%s\nwrote %s/roa.json and roa.md\n", md.c_str(), out.c_str());
+  if (plots) roa_plots(fs::path(out), grids);
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -297,7 +437,29 @@ int main(int argc, char** argv) {
   CLI::App* scen = app.add_subcommand("scenario", "print a built-in scenario as a complete JSON file");
   scen->add_option("--name", name, "paper-benchmark | tuning")->check(CLI::IsMember({"paper-benchmark", "tuning"}));
 
+  std::string campaign_file, campaign_out = "out/campaign", shard;
+  CLI::App* campaign = app.add_subcommand("campaign", "a Monte-Carlo campaign (docs/robustness.md)");
+  campaign->add_option("--file", campaign_file, "campaign file (JSON)")->required();
+  campaign->add_option("--out", campaign_out, "output directory")->required();
+  campaign->add_option("--threads", threads, "worker threads")->check(CLI::Range(1, 64));
+  campaign->add_option("--shard", shard, "run only runs i, i+n, i+2n, ... (i/n), for a batch scheduler");
+
+  std::vector<std::string> parts;
+  std::string merge_out;
+  CLI::App* merge = app.add_subcommand("merge", "merge the shards of one campaign into one result");
+  merge->add_option("parts", parts, "campaign.json of every shard")->required();
+  merge->add_option("--out", merge_out, "output directory")->required();
+
+  std::string roa_out = "out/roa";
+  CLI::App* roa = app.add_subcommand("roa", "region-of-attraction sweeps (docs/robustness.md)");
+  roa->add_option("--out", roa_out, "output directory")->required();
+  roa->add_option("--threads", threads, "worker threads")->check(CLI::Range(1, 64));
+  roa->add_flag("--no-plots", no_plots, "skip the heat maps");
+
   CLI11_PARSE(app, argc, argv);
+  if (*campaign) return cmd_campaign(campaign_file, campaign_out, threads, shard);
+  if (*merge) return cmd_merge(parts, merge_out);
+  if (*roa) return cmd_roa(roa_out, threads, !no_plots);
   if (*scen) return cmd_scenario(name);
   if (*run) return cmd_run(scenario, controller, preset, gains, seed, out);
   if (*table1) return cmd_table1(scenario, t_out, threads, !no_plots);

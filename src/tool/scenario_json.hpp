@@ -115,6 +115,7 @@ inline ScenarioFile scenario_from_json(const nlohmann::json& j, JsonErrors* erro
 
   JsonObject start = root.object("start");
   start.vector("offset_m", 3, &s.start_offset, Range::closed(-50.0, 50.0));
+  start.vector("euler_offset_rad", 3, &s.start_euler_offset, Range::closed(-1.4, 1.4));
   start.finish();
 
   JsonObject plant = root.object("plant");
@@ -219,7 +220,7 @@ inline nlohmann::json scenario_to_json(const ScenarioFile& f) {
         {"omega_rad_s", fe.omega}}},
       {"hold", {{"position_m", vec(s.reference.hold.position)}, {"yaw_rad", s.reference.hold.yaw}}}};
   j["metrics"] = {{"exclude_from_s", s.window.exclude_from_s}, {"exclude_to_s", s.window.exclude_to_s}};
-  j["start"] = {{"offset_m", vec(s.start_offset)}};
+  j["start"] = {{"offset_m", vec(s.start_offset)}, {"euler_offset_rad", vec(s.start_euler_offset)}};
   j["plant"] = {{"mass_scale", s.perturbation.mass_scale},
                 {"inertia_scale", s.perturbation.inertia_scale},
                 {"K_beta", s.perturbation.K_beta},

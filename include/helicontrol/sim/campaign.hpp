@@ -1,7 +1,7 @@
 // Flying a Scenario: one seed, one controller, one run, scored by compute_metrics (sim/metrics.hpp).
 //
 // The start condition is the truth plant's own trim at reference(0) in the mean wind
-// (Simulator::trim_at), displaced by Scenario::start_offset. Every controller flying the same
+// (Simulator::trim_at), displaced by Scenario::start_offset and start_euler_offset. Every controller flying the same
 // scenario and seed meets the same plant, wind and sensor noise (sim/random.hpp streams).
 #pragma once
 
@@ -33,6 +33,7 @@ Expected<ScenarioRun<S>> fly_scenario(const Scenario<S>& scenario, std::uint64_t
   const PlantTrim<S> trim = sim->trim_at(reference(0));
   PlantState<S> x0 = trim.state;
   x0.template segment<3>(PlantIndex::kPosition) += scenario.start_offset;
+  x0.template segment<3>(PlantIndex::kEuler) += scenario.start_euler_offset;
   ScenarioRun<S> out;
   out.seed = seed;
   out.trim_converged = trim.converged;

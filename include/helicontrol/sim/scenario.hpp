@@ -73,8 +73,10 @@ template <typename S> struct Scenario {
   S max_tilt = S(1.45);       ///< plant tilt beyond which the run counts as diverged, rad
   WindParameters<S> wind = WindParameters<S>::calm();
   SensorParameters<S> sensors = SensorParameters<S>::nominal();
-  /// Start: the plant's own trim at reference(0) in the mean wind, displaced by this (m, NED).
+  /// Start: the plant's own trim at reference(0) in the mean wind, displaced by this (m, NED)...
   Vec3<S> start_offset = Vec3<S>::Zero();
+  /// ...and with these added to its Euler angles (rad; rates stay those of the trim).
+  Vec3<S> start_euler_offset = Vec3<S>::Zero();
 
   std::int64_t ticks() const { return static_cast<std::int64_t>(duration_s / control_period + S(0.5)); }
 
@@ -120,6 +122,8 @@ template <typename S> struct Scenario {
         .finite("metrics.exclude_from_s", window.exclude_from_s)
         .finite("metrics.exclude_to_s", window.exclude_to_s);
     for (int i = 0; i < 3; ++i) c.finite("start.offset_m", start_offset(i));
+    for (int i = 0; i < 2; ++i) c.in_range("start.euler_offset_rad", start_euler_offset(i), -1.4, 1.4);
+    c.finite("start.euler_offset_rad", start_euler_offset(2));
     c.rule(ticks() >= 1, "duration_s", static_cast<double>(duration_s), "must be at least one control period");
     if (!c.result().ok()) return c.result();
     return simulation_config(seeds.front()).validate();
