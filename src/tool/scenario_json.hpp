@@ -162,6 +162,30 @@ inline ScenarioFile scenario_from_json(const nlohmann::json& j, JsonErrors* erro
   if (sensors.has("body_rate")) read_channel(sensors.object("body_rate"), &s.sensors.body_rate);
   sensors.finish();
 
+  if (root.has("faults")) {
+    s.faults = FaultSchedule<double>();
+    for (JsonObject& o : root.object_list("faults", kMaxFaults)) {
+      Fault<double> fault;
+      int kind = 0;
+      if (!o.choice("kind", {"sensor-dropout", "sensor-stuck", "sensor-bias-step", "sensor-noise", "sensor-delay",
+                             "actuator-stuck", "thrust-loss", "actuator-lag"},
+                    &kind))
+        errors->add(o.path() + ".kind", "is required");
+      fault.kind = static_cast<FaultKind>(kind);
+      o.number("start_s", &fault.start_s);
+      o.number("duration_s", &fault.duration_s, Range::positive());
+      int group = 0;
+      if (o.choice("group", {"position", "velocity", "euler", "body_rate"}, &group))
+        fault.group = static_cast<SensorGroup>(group);
+      o.integer("actuator", &fault.actuator, 0, 3);
+      o.vector("value", 3, &fault.value);
+      o.number("scale", &fault.scale, Range::positive());
+      o.integer("ticks", &fault.ticks, 1, kMaxFaultDelayTicks);
+      o.finish();
+      s.faults.add(fault);
+    }
+  }
+  root.accept("faults");
   if (root.has("controller")) f.controller = j.at("controller");
   root.accept("controller");
   root.finish();
@@ -238,6 +262,16 @@ inline nlohmann::json scenario_to_json(const ScenarioFile& f) {
                   {"velocity", channel_json(s.sensors.velocity)},
                   {"euler", channel_json(s.sensors.euler)},
                   {"body_rate", channel_json(s.sensors.body_rate)}};
+  nlohmann::json faults = nlohmann::json::array();
+  static const char* const kGroups[] = {"position", "velocity", "euler", "body_rate"};
+  for (int i = 0; i < s.faults.count; ++i) {
+    const Fault<double>& x = s.faults.faults[static_cast<std::size_t>(i)];
+    nlohmann::json o = {{"kind", to_string(x.kind)}, {"start_s", x.start_s}, {"group", kGroups[static_cast<int>(x.group)]},
+                        {"actuator", x.actuator}, {"value", vec(x.value)}, {"scale", x.scale}, {"ticks", x.ticks}};
+    if (std::isfinite(x.duration_s)) o["duration_s"] = x.duration_s;  // absent: to the end of the run
+    faults.push_back(o);
+  }
+  j["faults"] = faults;
   if (!f.controller.is_null()) j["controller"] = f.controller;
   return j;
 }

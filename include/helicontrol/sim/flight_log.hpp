@@ -22,6 +22,7 @@ template <typename S> struct LogRow {
   Reference<S> reference;                       ///< r_k
   ControlCommand<S> command;                    ///< commanded / saturated / applied u_k
   Vec3<S> wind = Vec3<S>::Zero();               ///< wind held over [t_k, t_k+1), NED, m/s
+  std::uint32_t faults = 0;                     ///< bit i: fault i of the run's schedule active (sim/faults.hpp)
 };
 
 template <typename S> class FlightLog {
@@ -64,7 +65,7 @@ template <typename S> class FlightLog {
     out << ",ref_x,ref_y,ref_z,ref_psi";
     for (const char* stage : {"cmd_", "sat_", "app_"})
       for (const char* s : kInput) out << ',' << stage << s;
-    out << ",wind_n,wind_e,wind_d,status";
+    out << ",wind_n,wind_e,wind_d,status,faults";
     for (int i = 0; i < diagnostic_count_; ++i) out << ",diag_" << diagnostic_names_[i];
     out << '\n';
     const auto old_precision = out.precision(10);
@@ -78,7 +79,7 @@ template <typename S> class FlightLog {
           << ',' << r.reference.yaw;
       for (const PlantInput<S>* u : {&r.command.commanded, &r.command.saturated, &r.command.applied})
         for (int i = 0; i < 4; ++i) out << ',' << (*u)(i);
-      out << ',' << r.wind(0) << ',' << r.wind(1) << ',' << r.wind(2) << ',' << r.command.status;
+      out << ',' << r.wind(0) << ',' << r.wind(1) << ',' << r.wind(2) << ',' << r.command.status << ',' << r.faults;
       for (int i = 0; i < diagnostic_count_; ++i) out << ',' << r.command.diagnostics[static_cast<std::size_t>(i)];
       out << '\n';
     }

@@ -87,6 +87,7 @@ struct RngStreams {
   static constexpr std::uint64_t kSensors = 2;            ///< sensor noise and bias walk (sim/sensors.hpp)
   static constexpr std::uint64_t kPlantPerturbation = 3;  ///< perturbed truth-plant parameters
   static constexpr std::uint64_t kScenario = 4;           ///< anything a scenario randomises
+  static constexpr std::uint64_t kFaults = 5;             ///< extra noise of injected faults (sim/faults.hpp)
 };
 
 /// A seeded pseudo-random generator: xoshiro256** with a polar-method normal sampler.

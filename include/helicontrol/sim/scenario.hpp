@@ -73,6 +73,7 @@ template <typename S> struct Scenario {
   S max_tilt = S(1.45);       ///< plant tilt beyond which the run counts as diverged, rad
   WindParameters<S> wind = WindParameters<S>::calm();
   SensorParameters<S> sensors = SensorParameters<S>::nominal();
+  FaultSchedule<S> faults;  ///< injected faults (sim/faults.hpp), none by default
   /// Start: the plant's own trim at reference(0) in the mean wind, displaced by this (m, NED)...
   Vec3<S> start_offset = Vec3<S>::Zero();
   /// ...and with these added to its Euler angles (rad; rates stay those of the trim).
@@ -99,6 +100,7 @@ template <typename S> struct Scenario {
     c.wind = wind;
     c.sensors = sensors;
     c.sensors.sample_period_s = control_period;
+    c.faults = faults;
     return c;
   }
 

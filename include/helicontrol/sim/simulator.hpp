@@ -7,14 +7,17 @@
 //
 //   truth_k = sample of x(t_k)  (position, velocity, Euler angles, body rates omega = W(eta) eta_dot)
 //   y_k     = sensors.sample(truth_k)          sample sensors (noise, bias, delay; own RNG stream)
+//   y_k     = faults.measurement(t_k, y_k)     injected sensor faults, if any (sim/faults.hpp)
 //   r_k     = reference(k)
 //   if k == 0: controller.reset(y_0)
 //   controller.step(y_k, r_k) -> u_k            observer -> controller -> saturation/filter
 //                                               (inside the controller, in its documented order)
 //   hold u_k = applied command over [t_k, t_k+1)   (a non-finite command is replaced by the last
 //                                               finite one and counted as a controller fault)
+//   u_k     = faults.actuators(t_k, u_k)        injected actuator faults, if any
 //   w_k     = wind.step(k, p_k, v_k)            held over the tick (own RNG stream)
 //   x(t_k+1) = N RK4 substeps of h = T/N of plant.derivative(x, u_k, w_k)   integrate
+//                                               (the lag-scaled plant while an actuator-lag fault is on)
 //   log row k = (k, t_k, x(t_k), y_k, r_k, u_k, w_k)                       log
 //   stop if x(t_k+1) is non-finite or outside the plant's tilt domain (diverged)
 //
@@ -26,6 +29,7 @@
 #include <cstdint>
 
 #include "helicontrol/integrate/rk4.hpp"
+#include "helicontrol/sim/faults.hpp"
 #include "helicontrol/sim/controller_interface.hpp"
 #include "helicontrol/sim/flight_log.hpp"
 #include "helicontrol/sim/plant.hpp"
@@ -43,6 +47,7 @@ template <typename S> struct SimulationConfig {
   PlantParameters<S> plant;
   WindParameters<S> wind = WindParameters<S>::calm();
   SensorParameters<S> sensors = SensorParameters<S>::ideal();
+  FaultSchedule<S> faults;  ///< none by default
 
   ConfigError validate() const {
     ConfigCheck c;
@@ -52,6 +57,7 @@ template <typename S> struct SimulationConfig {
         .merge(plant.validate())
         .merge(wind.validate())
         .merge(sensors.validate())
+        .merge(faults.validate())
         .rule(sensors.sample_period_s == control_period, "sensors.sample_period_s",
               static_cast<double>(sensors.sample_period_s), "must equal sim.control_period");
     return c.result();
@@ -72,12 +78,16 @@ template <typename S> class Simulator {
     const ConfigError e = config.validate();
     if (!e.ok()) return e;
     auto plant = Plant<S>::create(config.plant);
+    PlantParameters<S> slow = config.plant;
+    slow.actuator_tau *= config.faults.lag_scale();
+    auto plant_lagged = Plant<S>::create(slow);
     auto wind = WindField<S>::create(config.wind);
     auto sensors = Sensors<S>::create(config.sensors);
     if (!plant.ok()) return plant.error();
     if (!wind.ok()) return wind.error();
     if (!sensors.ok()) return sensors.error();
-    return Simulator(config, plant.value(), wind.value(), sensors.value());
+    if (!plant_lagged.ok()) return plant_lagged.error();
+    return Simulator(config, plant.value(), plant_lagged.value(), wind.value(), sensors.value());
   }
 
   const SimulationConfig<S>& config() const { return config_; }
@@ -96,8 +106,10 @@ template <typename S> class Simulator {
                 FlightLog<S>* log = nullptr) {
     Rng wind_rng = Rng::stream(config_.seed, RngStreams::kWind);
     Rng sensor_rng = Rng::stream(config_.seed, RngStreams::kSensors);
+    Rng fault_rng = Rng::stream(config_.seed, RngStreams::kFaults);
     wind_.reset();
     sensors_.reset();
+    faults_.reset();
     if (log) {
       log->clear();
       log->describe(controller);
@@ -115,7 +127,8 @@ template <typename S> class Simulator {
       truth.velocity = x.template segment<3>(PlantIndex::kVelocity);
       truth.euler = x.template segment<3>(PlantIndex::kEuler);
       truth.body_rate = Plant<S>::body_rate(x);
-      const Measurement<S> y = sensors_.sample(truth, sensor_rng);
+      const Measurement<S> y_sensors = sensors_.sample(truth, sensor_rng);
+      const Measurement<S> y = config_.faults.empty() ? y_sensors : faults_.measurement(t_k, y_sensors, fault_rng);
       const Reference<S> r = reference(k);
       if (k == 0) controller.reset(y);
       controller.step(y, r, &row.command);
@@ -132,9 +145,12 @@ template <typename S> class Simulator {
       row.measurement = y;
       row.reference = r;
       row.wind = w;
+      row.faults = faults_.active_mask(t_k);
 
-      plant_.hold(&x, held);
-      const auto f = [&](S, const PlantState<S>& s) { return plant_.derivative(s, held, w); };
+      const PlantInput<S> u = config_.faults.empty() ? held : faults_.actuators(t_k, held);
+      const Plant<S>& plant = faults_.lag_active(t_k) ? plant_lagged_ : plant_;
+      plant.hold(&x, u);
+      const auto f = [&](S, const PlantState<S>& s) { return plant.derivative(s, u, w); };
       for (int i = 0; i < config_.substeps; ++i) x = rk4_step(f, t_k + S(i) * h, x, h);
       if (log) log->record(row);
       result.ticks_run = k + 1;
@@ -152,14 +168,21 @@ template <typename S> class Simulator {
   const PlantState<S>& final_state() const { return final_state_; }
 
  private:
-  Simulator(const SimulationConfig<S>& config, const Plant<S>& plant, const WindField<S>& wind,
-            const Sensors<S>& sensors)
-      : config_(config), plant_(plant), wind_(wind), sensors_(sensors) {}
+  Simulator(const SimulationConfig<S>& config, const Plant<S>& plant, const Plant<S>& plant_lagged,
+            const WindField<S>& wind, const Sensors<S>& sensors)
+      : config_(config),
+        plant_(plant),
+        plant_lagged_(plant_lagged),
+        wind_(wind),
+        sensors_(sensors),
+        faults_(config.faults, config.sensors) {}
 
   SimulationConfig<S> config_;
   Plant<S> plant_;
+  Plant<S> plant_lagged_;  ///< the plant with the actuator-lag fault's time constants
   WindField<S> wind_;
   Sensors<S> sensors_;
+  FaultInjector<S> faults_;
   PlantState<S> final_state_ = PlantState<S>::Zero();
 };
 
