@@ -29,6 +29,13 @@ endfunction()
 helicontrol_add_test_binary(test_model model)
 helicontrol_add_test_binary(test_sim sim)
 helicontrol_add_test_binary(test_environment environment)
+if(TARGET test_environment)
+  # Eigen's heap guard (environment/test_eigen_no_malloc.cpp): the macro in every translation unit
+  # of the binary (one definition of Eigen's inline functions, ODR), and assertions on, since the
+  # guard is an eigen_assert.
+  target_compile_definitions(test_environment PRIVATE EIGEN_RUNTIME_NO_MALLOC)
+  target_compile_options(test_environment PRIVATE -UNDEBUG)
+endif()
 helicontrol_add_test_binary(test_control control)
 helicontrol_add_test_binary(test_estimate estimate)
 helicontrol_add_test_binary(test_tool tool)

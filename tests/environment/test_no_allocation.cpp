@@ -18,9 +18,13 @@
 #include "helicontrol/sim/sensors.hpp"
 #include "helicontrol/sim/wind.hpp"
 
+#include "allocation_counter.hpp"
+
 namespace {
 std::atomic<long> g_allocations{0};
 }  // namespace
+
+long helicontrol::test::allocation_count() noexcept { return g_allocations.load(); }
 
 void* operator new(std::size_t n) {
   g_allocations.fetch_add(1, std::memory_order_relaxed);
