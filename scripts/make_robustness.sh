@@ -1,0 +1,32 @@
+#!/usr/bin/env bash
+# Regenerates the robustness results of docs/robustness.md: the four Monte-Carlo campaigns of
+# examples/campaigns/ (299 runs each, every flying gain set of the three controllers on the same
+# sampled runs) and the region-of-attraction grids, then copies the tables, records and heat maps
+# to docs/robustness/ and replaces the generated blocks of docs/robustness.md. About 10 minutes on
+# 2 cores. The prose of docs/robustness.md is written by hand and must be reread after a change.
+# Usage: scripts/make_robustness.sh [build-dir]
+set -euo pipefail
+cd "$(dirname "$0")/.."
+build=${1:-build-main}
+bash scripts/install_deps.sh gnuplot-nox
+cmake -S . -B "$build" -DCMAKE_BUILD_TYPE=Release -DHELICONTROL_BUILD_TESTS=OFF
+cmake --build "$build" --target heli-sim -j "$(nproc)"
+mkdir -p docs/robustness
+campaigns=(mc_hover_light mc_hover_moderate mc_hover_severe mc_circle_light)
+for c in "${campaigns[@]}"; do
+  "$build/src/heli-sim" campaign --file "examples/campaigns/$c.json" --out "out/robustness/$c"
+  cp "out/robustness/$c/campaign.md" "docs/robustness/$c.md"
+  cp "out/robustness/$c/campaign.json" "docs/robustness/$c.json"
+done
+"$build/src/heli-sim" roa --out out/robustness/roa
+cp out/robustness/roa/roa.md out/robustness/roa/roa.json out/robustness/roa/roa_*.png docs/robustness/
+# Replace the block between <!-- NAME:begin --> and <!-- NAME:end --> with docs/robustness/NAME.md.
+splice() {
+  awk -v table="docs/robustness/$1.md" -v name="$1" '
+    $0 == "<!-- " name ":begin -->" { print; while ((getline line < table) > 0) print line; skip = 1; next }
+    $0 == "<!-- " name ":end -->"   { skip = 0 }
+    !skip' docs/robustness.md > docs/robustness.md.new
+  mv docs/robustness.md.new docs/robustness.md
+}
+for c in "${campaigns[@]}" roa; do splice "$c"; done
+echo "make_robustness: docs/robustness/ and the tables of docs/robustness.md regenerated"
