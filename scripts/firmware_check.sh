@@ -15,6 +15,9 @@ cd "$(dirname "$0")/.."
 build=${1:-build-fw}
 report=${2:-docs/performance/firmware.txt}
 start=$SECONDS
+# The commit measured (HELICONTROL_COMMIT names it for a tree exported without .git).
+commit=${HELICONTROL_COMMIT:-$(git rev-parse --short HEAD 2>/dev/null || echo unknown)}
+if git rev-parse --git-dir >/dev/null 2>&1 && ! git diff --quiet HEAD -- include; then commit="$commit (include/ modified)"; fi
 
 bash scripts/install_deps.sh gcc-arm-none-eabi binutils-arm-none-eabi libnewlib-arm-none-eabi \
   libstdc++-arm-none-eabi-dev libstdc++-arm-none-eabi-newlib
@@ -103,6 +106,7 @@ awk -v entries="hc_fw_di_enmpc_step hc_fw_enmpc_step hc_fw_dob_csmc_step" \
 status=0
 {
   echo "# Cortex-M7 cross-compile of tests/firmware/float_controllers.cpp (scripts/firmware_check.sh)"
+  echo "commit: $commit"
   echo "compiler: $(arm-none-eabi-g++ --version | head -1)"
   echo "flags: ${flags[*]}"
   echo "compile time: ${compile_s} s"
