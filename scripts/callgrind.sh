@@ -59,20 +59,42 @@ for scalar in double float; do
     --toggle-collect="helicontrol::DiEnmpcController<$scalar>::step*" \
     "$driver" di-enmpc "$scalar" "$n" >/dev/null 2>"$work/valgrind.log"
   profile=$out/callgrind_di_enmpc_$scalar.txt
+  # Calls per callee (cfn= names the callee of the next calls= line; names may be compressed to
+  # "(id)" after their first use). The step is also called by the flight that records the ring,
+  # so everything is divided by the number of calls of the step itself.
+  awk '
+    /^fn=/  { name = substr($0, 4); if (match(name, /^\([0-9]+\)/)) { id = substr(name, 1, RLENGTH); rest = substr(name, RLENGTH + 2); if (rest != "") names[id] = rest; caller = id } else caller = name }
+    /^cfn=/ { name = substr($0, 5); if (match(name, /^\([0-9]+\)/)) { id = substr(name, 1, RLENGTH); rest = substr(name, RLENGTH + 2); if (rest != "") names[id] = rest; callee = id } else callee = name }
+    /^calls=/ { split(substr($0, 7), c, " "); calls[callee] += c[1]; pair[caller SUBSEP callee] += c[1] }
+    END {
+      for (k in calls) { nm = (k in names) ? names[k] : k; printf "%d\t%s\n", calls[k], nm }
+      for (k in pair) {
+        split(k, p, SUBSEP); a = (p[1] in names) ? names[p[1]] : p[1]; b = (p[2] in names) ? names[p[2]] : p[2]
+        if (b ~ /(^|_)(sin|cos|sincos)f?(_|$)/) printf "%d\t%s <- %s\n", pair[k], b, a > "/dev/stderr"
+      }
+    }' "$file" >"$work/calls.$scalar.txt" 2>"$work/trig_callers.$scalar.txt"
+  steps=$(awk -F'\t' -v s="$scalar" 'index($2, "helicontrol::DiEnmpcController<" s ">::step(") == 1 { print $1; exit }' "$work/calls.$scalar.txt")
+  total=$(awk '/^(summary|totals):/ {print $2; exit}' "$file")
   {
-    echo "# DI-ENMPC ($scalar) step profile: callgrind --toggle-collect on DiEnmpcController<$scalar>::step, $n steps (scripts/callgrind.sh)"
+    echo "# DI-ENMPC ($scalar) step profile: callgrind --toggle-collect on DiEnmpcController<$scalar>::step (scripts/callgrind.sh)"
     echo "# commit: $commit"
-    echo "## self cost per function (instructions, total over $n steps; divide by $n for one step)"
-    callgrind_annotate --inclusive=no --threshold=99.5 "$file" 2>/dev/null | sed -n '/^-\{10,\}/,$p' | grep -v '^$' | head -40 | cut -c1-200
+    awk -v t="$total" -v n="$steps" 'BEGIN { printf "# %d calls of the step profiled (the driver'"'"'s %d, plus the recording flight'"'"'s when it flies the same scalar), %.1f instructions per step\n", n, '"$n"', t / n }'
     echo
-    echo "## calls per step of each called function (from the callgrind call records)"
-    # cfn= names the callee of the following calls= line; the name may be a compressed "(id)".
-    awk -v n="$n" '
-      /^fn=/  { name = substr($0, 4); if (match(name, /^\([0-9]+\)/)) { id = substr(name, 1, RLENGTH); rest = substr(name, RLENGTH + 2); if (rest != "") names[id] = rest } }
-      /^cfn=/ { name = substr($0, 5); if (match(name, /^\([0-9]+\)/)) { id = substr(name, 1, RLENGTH); rest = substr(name, RLENGTH + 2); if (rest != "") names[id] = rest; callee = id } else callee = name }
-      /^calls=/ { split(substr($0, 7), c, " "); calls[callee] += c[1] }
-      END { for (k in calls) { nm = (k in names) ? names[k] : k; printf "%10.2f  %s\n", calls[k] / n, nm } }' "$file" |
-      sort -rn | head -40 | cut -c1-200
+    echo "## instructions per step by function (self cost, callgrind_annotate)"
+    callgrind_annotate --inclusive=no --threshold=99.5 "$file" 2>/dev/null |
+      awk -v n="$steps" '/^ *[0-9,]+ \( *[0-9.]+%\)  / && !/PROGRAM TOTALS/ {
+        line = $0
+        match(line, /^ *[0-9,]+/); ir = substr(line, RSTART, RLENGTH); gsub(/[ ,]/, "", ir)
+        match(line, /\( *[0-9.]+%\)/); pct = substr(line, RSTART + 1, RLENGTH - 2); gsub(/ /, "", pct)
+        fn = substr(line, RSTART + RLENGTH); sub(/^ +/, "", fn); sub(/ \[[^]]*\]$/, "", fn)
+        printf "%9.1f  %7s  %s\n", ir / n, pct, fn }' | cut -c1-200
+    echo
+    echo "## sin/cos calls per step by caller"
+    awk -F'\t' -v n="$steps" '{ printf "%8.2f  %s\n", $1 / n, $2 }' "$work/trig_callers.$scalar.txt" | sort -rn | cut -c1-200
+    echo
+    echo "## calls per step of each function called inside the step"
+    awk -F'\t' -v n="$steps" '{ printf "%8.2f  %s\n", $1 / n, $2 }' "$work/calls.$scalar.txt" | sort -rn |
+      awk '$1 > 0' | cut -c1-200
   } >"$profile"
   echo "wrote $profile"
 done

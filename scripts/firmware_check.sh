@@ -36,7 +36,8 @@ init_allowed="snprintf sqrt malloc free __cxa_guard_acquire __cxa_guard_release 
 
 cpu_flags=(-mcpu=cortex-m7 -mthumb -mfpu=fpv5-d16 -mfloat-abi=hard)
 # EIGEN_DONT_VECTORIZE: the M7 has no SIMD unit Eigen could use; stating it keeps Eigen from
-#   guessing and keeps fixed-size objects at their natural (4-byte) alignment requirements.
+#   guessing, and Eigen then drops its 16-byte over-alignment of fixed-size objects (a layout
+#   change: a whole firmware image must use the same setting).
 # EIGEN_NO_MALLOC: any Eigen heap allocation asserts (a debug firmware build stops there).
 # NDEBUG: a release firmware build (no __assert_func, no file-name strings).
 # -ffunction-sections: one section per function, so each step's size can be read off.
