@@ -658,17 +658,17 @@ template <typename C> void expect_rejection_holds_the_last_command(C c) {
   Measurement<double> bad = y;
   bad.velocity(1) = std::nan("");
   c.step(bad, r, &held);
-  EXPECT_EQ(held.status, BaselineStatus::kMeasurementRejected) << c.name();
+  EXPECT_EQ(held.status, BaselineStatus::kMeasurementRejected | BaselineStatus::kBadVelocity) << c.name();
   EXPECT_TRUE(near_inf(held.applied, good.applied, 0.0));
   Measurement<double> tilted = y;
   tilted.euler(0) = 1.45;  // outside |φ| <= a_φ = 1.4
   c.step(tilted, r, &held);
-  EXPECT_EQ(held.status, BaselineStatus::kMeasurementRejected);
+  EXPECT_EQ(held.status, BaselineStatus::kMeasurementRejected | BaselineStatus::kAttitudeOutOfDomain);
   EXPECT_TRUE(near_inf(held.applied, good.applied, 0.0));
   Reference<double> bad_ref = r;
   bad_ref.snap(2) = std::numeric_limits<double>::infinity();
   c.step(y, bad_ref, &held);
-  EXPECT_EQ(held.status, BaselineStatus::kMeasurementRejected);
+  EXPECT_EQ(held.status, BaselineStatus::kMeasurementRejected | BaselineStatus::kBadReference);
   c.step(y, r, &held);  // recovers
   EXPECT_EQ(held.status & BaselineStatus::kMeasurementRejected, 0u);
   EXPECT_TRUE(all_finite(held.applied));

@@ -15,8 +15,10 @@
 //   G = [[G_p], [0 0 0 1]] over [v1, η̈],  det G = −ζ1² cos φ / m³
 //
 // One tick, in order (BaselineCore::step; the measurement of tick k, the DOB state of tick k):
-//   0. measured Euler rates η̇ = W(η_meas)⁻¹ ω_meas; a non-finite measurement or reference, or an
-//      attitude outside the domain, is rejected: the last command is held, no state changes
+//   0. input check (control/measurement_check.hpp): a non-finite or implausible field group of the
+//      measurement or reference, or an attitude outside the domain, is rejected: the last command
+//      is held, no state changes, the status names the group; otherwise the measured Euler rates
+//      η̇ = W(η_meas)⁻¹ ω_meas
 //   1. d̂_p = z_p + L_p v_meas, d̂_η = z_η + L_η η̇_meas                           (METHOD §6)
 //   2. E0..E3, α_p, G_p with ζ1, ζ2 of tick k; e_ψ = wrap(ψ − ψ_r), ė_ψ = ψ̇ − ψ̇_r (METHOD §6)
 //   3. ν = [ν_p; ν_ψ] from the controller's law (ENMPC or DOB-CSMC)
@@ -41,6 +43,7 @@
 #include <Eigen/LU>
 
 #include "helicontrol/control/controller.hpp"
+#include "helicontrol/control/measurement_check.hpp"
 #include "helicontrol/core/config_error.hpp"
 #include "helicontrol/core/math.hpp"
 #include "helicontrol/core/types.hpp"
@@ -55,15 +58,7 @@ namespace helicontrol {
 
 template <typename S> using Mat34 = Eigen::Matrix<S, 3, 4>;
 
-/// Status bits of the baselines' step (EnmpcDobController, DobCsmcController).
-struct BaselineStatus {
-  static constexpr std::uint32_t kMeasurementRejected = 1u << 0;  ///< non-finite or outside the domain: held
-  static constexpr std::uint32_t kDecouplingSingular = 1u << 1;   ///< G not invertible: v1 = 0, u_r held
-  static constexpr std::uint32_t kRotationalSingular = 1u << 2;   ///< affine model refused or B_R singular: u_r held
-  static constexpr std::uint32_t kThrustOnLimit = 1u << 3;        ///< ζ1 clamped to T_min or M_t
-  static constexpr std::uint32_t kRotationalOnLimit = 1u << 4;    ///< some u_r element saturated at ±M_r
-  static constexpr std::uint32_t kObserverHeld = 1u << 5;         ///< DOB refused its inputs
-};
+// Status bits: BaselineStatus in control/controller.hpp (shared input-check bits and these).
 
 /// E0..E3, the decoupling terms and the yaw errors at one tick (METHOD §6). NED, SI units.
 template <typename S> struct BaselineOutputDerivatives {
@@ -208,6 +203,7 @@ template <typename S> struct BaselineCoreParameters {
   S M_t = S(18);                                                      ///< thrust limit M_t,1, N
   Vec3<S> M_r = Vec3<S>(S(5), S(kPi<double> / 6), S(kPi<double> / 6));  ///< limits of [T_t (N), a1s, b1s (rad)]
   S T_min_fraction = S(0.2);                                          ///< thrust floor T_min = fraction * m g
+  InputCheckParameters<S> input_check;  ///< plausibility limits and degraded threshold (docs/safety.md)
 
   S T_min() const { return T_min_fraction * model.m * model.g; }
 
@@ -233,6 +229,7 @@ template <typename S> struct BaselineCoreParameters {
     char rule[128];
     std::snprintf(rule, sizeof rule, "must be > the hover thrust m g = %.6g N", static_cast<double>(model.m * model.g));
     c.rule(M_t > model.m * model.g, name(f, sizeof f, prefix, "M_t"), static_cast<double>(M_t), rule);
+    c.merge(input_check.validate(prefix));
     return c.result();
   }
 };
@@ -261,8 +258,10 @@ template <typename S> class BaselineCore {
     return BaselineCore(p, dob.value(), sat.value());
   }
 
-  /// ζ1 = m g, ζ2 = 0, u_r = hover trim (clamped), DOB with d̂ = 0 (METHOD §6).
+  /// ζ1 = m g, ζ2 = 0, u_r = hover trim (clamped), DOB with d̂ = 0 (METHOD §6); the DOB starts
+  /// from zero velocity or rates for a group the input check refuses (docs/safety.md).
   void reset(const Measurement<S>& y0) noexcept {
+    rejections_.reset();
     zeta1_ = clamp(p_.model.m * p_.model.g, T_min_, p_.M_t);
     zeta2_ = S(0);
     v1_ = S(0);
@@ -270,9 +269,14 @@ template <typename S> class BaselineCore {
     nu_.setZero();
     d_p_.setZero();
     d_eta_.setZero();
-    Vec3<S> rates;
-    if (measured_euler_rates(p_.model, y0.euler, y0.body_rate, &rates) != ModelStatus::kOk) rates.setZero();
-    dob_.reset(all_finite(y0.velocity) ? y0.velocity : Vec3<S>::Zero(), rates);
+    const InputCheckResult<S> check = check_inputs(p_.model, p_.input_check, y0, Reference<S>());
+    constexpr std::uint32_t kRateGroups =
+        BaselineStatus::kBadEuler | BaselineStatus::kBadBodyRate | BaselineStatus::kAttitudeOutOfDomain;
+    Vec3<S> rates = Vec3<S>::Zero();
+    if ((check.status & kRateGroups) == 0 &&
+        measured_euler_rates(p_.model, y0.euler, y0.body_rate, &rates) != ModelStatus::kOk)
+      rates.setZero();
+    dob_.reset(velocity_usable(p_.input_check, y0.velocity) ? y0.velocity : Vec3<S>::Zero(), rates);
     last_ = ControlCommand<S>();
     last_.commanded = Vec4<S>(zeta1_, trim_u_r_(0), trim_u_r_(1), trim_u_r_(2));
     last_.saturated = last_.commanded;
@@ -283,18 +287,16 @@ template <typename S> class BaselineCore {
   /// One tick (file comment). `law` computes ν; see the class comment.
   template <typename Law>
   void step(const Measurement<S>& y, const Reference<S>& r, Law&& law, ControlCommand<S>* out) noexcept {
-    // 0. Measured Euler rates; reject bad measurements or references (METHOD §6: measurements only).
-    Vec3<S> rates;
-    const bool finite = all_finite(y.position) && all_finite(y.velocity) && all_finite(y.euler) &&
-                        all_finite(y.body_rate) && all_finite(r.position) && all_finite(r.velocity) &&
-                        all_finite(r.acceleration) && all_finite(r.jerk) && all_finite(r.snap) && is_finite(r.yaw) &&
-                        is_finite(r.yaw_rate) && is_finite(r.yaw_acceleration);
-    if (!finite || !attitude_in_domain(p_.model, y.euler(0), y.euler(1)) ||
-        measured_euler_rates(p_.model, y.euler, y.body_rate, &rates) != ModelStatus::kOk) {
+    // 0. Input check; a rejected tick holds the last command and changes no state.
+    const InputCheckResult<S> check = check_inputs(p_.model, p_.input_check, y, r);
+    if (!check.accepted()) {
       *out = last_;
-      out->status = BaselineStatus::kMeasurementRejected;
+      out->status = rejections_.rejected(check.status);
+      out->rejected_ticks = rejections_.consecutive();
       return;
     }
+    rejections_.accepted();
+    const Vec3<S>& rates = check.euler_rate;
     std::uint32_t status = 0;
 
     // 1. Disturbance estimates with the measurement of tick k (METHOD §6).
@@ -354,11 +356,14 @@ template <typename S> class BaselineCore {
     if (integrate_extension()) status |= BaselineStatus::kThrustOnLimit;
 
     out->status = status;
+    out->rejected_ticks = 0;
     last_ = *out;
   }
 
   const BaselineCoreParameters<S>& parameters() const noexcept { return p_; }
   const DisturbanceObserver<S>& observer() const noexcept { return dob_; }
+  /// Consecutive rejected ticks, rejections since reset() and the degraded threshold.
+  const RejectionCounter& rejections() const noexcept { return rejections_; }
   S zeta1() const noexcept { return zeta1_; }  ///< thrust state ζ1 = T_m of the next tick, N
   S zeta2() const noexcept { return zeta2_; }  ///< thrust rate state ζ2, N/s
   S v1() const noexcept { return v1_; }        ///< last v1, N/s²
@@ -371,7 +376,7 @@ template <typename S> class BaselineCore {
  private:
   BaselineCore(const BaselineCoreParameters<S>& p, const DisturbanceObserver<S>& dob,
                const SymmetricSaturation<S, 3>& sat)
-      : p_(p), dob_(dob), sat_r_(sat), T_min_(p.T_min()) {
+      : p_(p), dob_(dob), sat_r_(sat), T_min_(p.T_min()), rejections_(p.input_check.rejections_until_degraded) {
     const Vec3<S> trim = hover_trim(p.model).u_r;
     for (int i = 0; i < 3; ++i) trim_u_r_(i) = clamp(trim(i), S(-p.M_r(i)), p.M_r(i));
     zeta1_ = clamp(p.model.m * p.model.g, T_min_, p.M_t);
@@ -430,6 +435,7 @@ template <typename S> class BaselineCore {
   Vec4<S> nu_ = Vec4<S>::Zero();
   Vec3<S> d_p_ = Vec3<S>::Zero(), d_eta_ = Vec3<S>::Zero();
   ControlCommand<S> last_;
+  RejectionCounter rejections_;
 };
 
 }  // namespace helicontrol

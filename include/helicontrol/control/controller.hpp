@@ -1,5 +1,6 @@
 // The interface shared by every controller of the library (DI-ENMPC and the baselines) and the
-// simulator that drives them.
+// simulator that drives them, and the status word every controller reports (all bits of all
+// controllers are defined here; docs/safety.md states the contract behind them).
 #pragma once
 
 #include <array>
@@ -14,18 +15,62 @@ namespace helicontrol {
 /// Largest number of diagnostic values a controller reports per tick.
 constexpr int kMaxDiagnostics = 24;
 
+/// Status bits every controller shares (ControlCommand::status). Bit 0 and bits 8..14 belong to
+/// the input check of control/measurement_check.hpp; bits 1..5 are controller-specific
+/// (DiEnmpcStatus, BaselineStatus below).
+///
+/// A rejected tick sets kMeasurementRejected and one bit per bad field group: which group was
+/// non-finite or outside its plausibility limit, or kAttitudeOutOfDomain for a finite attitude
+/// outside the model's domain (|phi| > a_phi or |theta| >= a_theta). The command of that tick is
+/// the last accepted one, unchanged, and no controller state moves. kDegraded is added once
+/// `rejections_until_degraded` ticks in a row were rejected; the first accepted tick clears it.
+struct ControllerStatus {
+  static constexpr std::uint32_t kMeasurementRejected = 1u << 0;  ///< inputs refused: last command held
+  static constexpr std::uint32_t kBadPosition = 1u << 8;          ///< Measurement::position
+  static constexpr std::uint32_t kBadVelocity = 1u << 9;          ///< Measurement::velocity
+  static constexpr std::uint32_t kBadEuler = 1u << 10;            ///< Measurement::euler (non-finite, |psi| too large)
+  static constexpr std::uint32_t kBadBodyRate = 1u << 11;         ///< Measurement::body_rate
+  static constexpr std::uint32_t kBadReference = 1u << 12;        ///< any field of Reference
+  static constexpr std::uint32_t kAttitudeOutOfDomain = 1u << 13; ///< finite attitude outside D_Theta
+  static constexpr std::uint32_t kDegraded = 1u << 14;            ///< too many consecutive rejections
+  /// Every field-group bit (kBadPosition .. kAttitudeOutOfDomain).
+  static constexpr std::uint32_t kInputGroups =
+      kBadPosition | kBadVelocity | kBadEuler | kBadBodyRate | kBadReference | kAttitudeOutOfDomain;
+};
+
+/// Status bits of DiEnmpcController::step (control/di_enmpc.hpp): the shared bits and these.
+struct DiEnmpcStatus : ControllerStatus {
+  static constexpr std::uint32_t kTranslationalRefused = 1u << 1; ///< model refused the DI point
+  static constexpr std::uint32_t kRotationalRefused = 1u << 2;
+  static constexpr std::uint32_t kTranslationalOnLimit = 1u << 3; ///< some u_t element on its box
+  static constexpr std::uint32_t kRotationalOnLimit = 1u << 4;
+  static constexpr std::uint32_t kObserverHeld = 1u << 5;         ///< EHGO refused its inputs
+};
+
+/// Status bits of the baselines' step (EnmpcDobController, DobCsmcController;
+/// control/baseline_core.hpp): the shared bits and these.
+struct BaselineStatus : ControllerStatus {
+  static constexpr std::uint32_t kDecouplingSingular = 1u << 1;   ///< G not invertible: v1 = 0, u_r held
+  static constexpr std::uint32_t kRotationalSingular = 1u << 2;   ///< affine model refused or B_R singular: u_r held
+  static constexpr std::uint32_t kThrustOnLimit = 1u << 3;        ///< ζ1 clamped to T_min or M_t
+  static constexpr std::uint32_t kRotationalOnLimit = 1u << 4;    ///< some u_r element saturated at ±M_r
+  static constexpr std::uint32_t kObserverHeld = 1u << 5;         ///< DOB refused its inputs
+};
+
 /// What a controller decided at one tick. Inputs are ordered as the plant's:
 /// [T_m (N), T_t (N), a1s (rad), b1s (rad)].
 template <typename S> struct ControlCommand {
   Vec4<S> commanded = Vec4<S>::Zero();  ///< before the command stages (e.g. the DI state)
   Vec4<S> saturated = Vec4<S>::Zero();  ///< after the saturation
   Vec4<S> applied = Vec4<S>::Zero();    ///< after the low-pass: what the actuators receive
-  std::uint32_t status = 0;             ///< controller-specific status bits, 0 = nominal
+  std::uint32_t status = 0;             ///< ControllerStatus and controller-specific bits, 0 = nominal
+  std::uint32_t rejected_ticks = 0;     ///< consecutive rejected ticks ending with this one (0: accepted)
   std::array<S, kMaxDiagnostics> diagnostics{};  ///< the first diagnostic_count() are meaningful
 };
 
 /// A controller as the simulator sees it. Implementations keep all their state inside, allocate
-/// nothing in step(), never throw, and always return finite commands.
+/// nothing in step(), never throw, and always return finite commands inside their box
+/// (docs/safety.md).
 template <typename S> class Controller {
  public:
   virtual ~Controller() = default;

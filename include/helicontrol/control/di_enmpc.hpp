@@ -6,8 +6,9 @@
 //   EHGO (eps4): velocities, Euler rates and the lumped disturbances sigma_chi, sigma_Theta
 //
 // One tick, in order (METHOD §5.2 "One tick"; estimates are those of tick k-1):
-//   0. measured Euler rates vartheta = W(eta_meas)^-1 omega_meas; a non-finite measurement or an
-//      attitude outside the domain is rejected: the last command is held, no state changes
+//   0. input check (control/measurement_check.hpp): a non-finite or implausible field group, or an
+//      attitude outside the domain, is rejected: the last command is held, no state changes, the
+//      status names the group; otherwise measured Euler rates vartheta = W(eta_meas)^-1 omega_meas
 //   1. v_hat, eta_dot_hat, sigma_hat_chi, sigma_hat_Theta saturated                          (16)
 //   2. F_T,r = -k_p (p - p_r) - k_v (v_hat - p_r') + p_r''                                  (7)
 //      F_chi = F_T(psi_meas, u_t) + sigma_hat_chi,s - F_T,r;  u_t <- DI update, clamped      (15)
@@ -24,10 +25,12 @@
 
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 
 #include "helicontrol/control/controller.hpp"
 #include "helicontrol/control/dynamic_inversion.hpp"
 #include "helicontrol/control/enmpc_gains.hpp"
+#include "helicontrol/control/measurement_check.hpp"
 #include "helicontrol/control/time_scale.hpp"
 #include "helicontrol/estimate/high_gain_observer.hpp"
 #include "helicontrol/filter/low_pass.hpp"
@@ -42,6 +45,11 @@ template <typename S> SymmetricSaturationParams<S, 3> sym(const Vec3<S>& M) {
   s.M = M;
   return s;
 }
+/// True for the four DiUpdate policies (a configuration check: any other value is refused).
+inline bool is_known(DiUpdate u) {
+  return u == DiUpdate::kExplicitEuler || u == DiUpdate::kSemiImplicit || u == DiUpdate::kSubsteppedEuler ||
+         u == DiUpdate::kExplicitOnFiltered;
+}
 template <typename S> LowPassParams<S, 3> lp(const Vec3<S>& alpha) {
   LowPassParams<S, 3> l;
   l.alpha = alpha;
@@ -53,15 +61,10 @@ template <typename S> LowPassParams<S, 3> lp(const Vec3<S>& alpha) {
 /// -k1 (psi - psi_r) - k2 psi_dot (equal for constant psi_r).
 enum class YawReferenceRow : unsigned char { kWithReferenceDerivatives, kPrinted };
 
-/// Status bits of DiEnmpcController::step.
-struct DiEnmpcStatus {
-  static constexpr std::uint32_t kMeasurementRejected = 1u << 0;  ///< non-finite or outside the domain
-  static constexpr std::uint32_t kTranslationalRefused = 1u << 1; ///< model refused the DI point
-  static constexpr std::uint32_t kRotationalRefused = 1u << 2;
-  static constexpr std::uint32_t kTranslationalOnLimit = 1u << 3; ///< some u_t element on its box
-  static constexpr std::uint32_t kRotationalOnLimit = 1u << 4;
-  static constexpr std::uint32_t kObserverHeld = 1u << 5;         ///< EHGO refused its inputs
-};
+/// Largest DiEnmpcParameters::di_substeps accepted.
+constexpr int kMaxDiSubsteps = 1000;
+
+// Status bits: DiEnmpcStatus in control/controller.hpp (shared input-check bits and the DI ones).
 
 template <typename S> struct DiEnmpcParameters {
   HelicopterParameters<S> model = HelicopterParameters<S>::nominal();  ///< nominal control model
@@ -85,6 +88,8 @@ template <typename S> struct DiEnmpcParameters {
   /// Build even if an explicit DI update is unstable at T (only for the literal paper preset,
   /// kept to show the failure).
   bool allow_unstable_di = false;
+  /// Plausibility limits of the inputs and the degraded threshold (docs/safety.md).
+  InputCheckParameters<S> input_check;
 
   /// eqs. (37)-(38) exactly, with the paper's explicit-Euler DI (unstable at 250 Hz: METHOD §5.2).
   static DiEnmpcParameters paper() {
@@ -136,21 +141,30 @@ template <typename S> class DiEnmpcController final : public Controller<S> {
   /// The time-scale report of (26) (warnings: report().warnings()).
   TimeScaleReport<S> time_scale_report() const { return check_time_scales(p_.time_scales()).value(); }
   const HighGainObserver<S>& observer() const noexcept { return observer_; }
+  /// Consecutive rejected ticks, rejections since reset() and the degraded threshold.
+  const RejectionCounter& rejections() const noexcept { return rejections_; }
   const Vec3<S>& translational_state() const noexcept { return u_t_; }  ///< DI state u_t
   const Vec3<S>& rotational_state() const noexcept { return u_r_; }     ///< DI state u_r
   const Vec3<S>& translational_applied() const noexcept { return C_t_.value(); }
   const Vec3<S>& rotational_applied() const noexcept { return C_r_.value(); }
 
+  /// u_t = [m g, 0, 0], u_r = hover trim, C = u; the EHGO starts from the measured velocity and
+  /// Euler rates, or from zero for a group the input check refuses (docs/safety.md).
   void reset(const Measurement<S>& y0) noexcept override {
     u_t_ = Vec3<S>(p_.model.m * p_.model.g, S(0), S(0));
     u_r_ = trim_u_r_;
     C_t_.reset(u_t_);
     C_r_.reset(u_r_);
-    Vec3<S> rates;
-    if (measured_euler_rates(p_.model, y0.euler, y0.body_rate, &rates) == ModelStatus::kOk)
-      observer_.reset(y0.velocity, rates);
-    else
-      observer_.reset(all_finite(y0.velocity) ? y0.velocity : Vec3<S>::Zero(), Vec3<S>::Zero());
+    rejections_.reset();
+    const InputCheckResult<S> check = check_inputs(p_.model, p_.input_check, y0, Reference<S>());
+    constexpr std::uint32_t kRateGroups =
+        DiEnmpcStatus::kBadEuler | DiEnmpcStatus::kBadBodyRate | DiEnmpcStatus::kAttitudeOutOfDomain;
+    const Vec3<S> v0 = velocity_usable(p_.input_check, y0.velocity) ? y0.velocity : Vec3<S>::Zero();
+    Vec3<S> rates = Vec3<S>::Zero();
+    if ((check.status & kRateGroups) == 0 &&
+        measured_euler_rates(p_.model, y0.euler, y0.body_rate, &rates) != ModelStatus::kOk)
+      rates.setZero();
+    observer_.reset(v0, rates);
     last_ = ControlCommand<S>();
     last_.commanded = Vec4<S>(u_t_(0), u_r_(0), u_r_(1), u_r_(2));
     last_.saturated = last_.commanded;
@@ -160,18 +174,16 @@ template <typename S> class DiEnmpcController final : public Controller<S> {
   }
 
   void step(const Measurement<S>& y, const Reference<S>& r, ControlCommand<S>* out) noexcept override {
-    // 0. Measured Euler rates; reject bad measurements (state untouched, last command held).
-    Vec3<S> rates_meas;
-    const bool finite = all_finite(y.position) && all_finite(y.velocity) && all_finite(y.euler) &&
-                        all_finite(y.body_rate) && all_finite(r.position) && all_finite(r.velocity) &&
-                        all_finite(r.acceleration) && is_finite(r.yaw) && is_finite(r.yaw_rate) &&
-                        is_finite(r.yaw_acceleration);
-    if (!finite || !attitude_in_domain(p_.model, y.euler(0), y.euler(1)) ||
-        measured_euler_rates(p_.model, y.euler, y.body_rate, &rates_meas) != ModelStatus::kOk) {
+    // 0. Input check; a rejected tick holds the last command and changes no state.
+    const InputCheckResult<S> check = check_inputs(p_.model, p_.input_check, y, r);
+    if (!check.accepted()) {
       *out = last_;
-      out->status = DiEnmpcStatus::kMeasurementRejected;
+      out->status = rejections_.rejected(check.status);
+      out->rejected_ticks = rejections_.consecutive();
       return;
     }
+    rejections_.accepted();
+    const Vec3<S>& rates_meas = check.euler_rate;
     std::uint32_t status = 0;
 
     // 1. Saturated estimates of tick k-1 (eq. 16).
@@ -261,7 +273,8 @@ template <typename S> class DiEnmpcController final : public Controller<S> {
         sat_t_(SymmetricSaturation<S, 3>::create(di_enmpc_detail::sym(p.M_t)).value()),
         sat_r_(SymmetricSaturation<S, 3>::create(di_enmpc_detail::sym(p.M_r)).value()),
         C_t_(LowPass<S, 3>::create(di_enmpc_detail::lp(p.alpha_t)).value()),
-        C_r_(LowPass<S, 3>::create(di_enmpc_detail::lp(p.alpha_r)).value()) {
+        C_r_(LowPass<S, 3>::create(di_enmpc_detail::lp(p.alpha_r)).value()),
+        rejections_(p.input_check.rejections_until_degraded) {
     const Vec2<S> K_t = enmpc_gains<2>(p.eps_t).value();  // k1 = 10/(3 eps^2), k2 = 5/(2 eps) (eqs. 6, 10)
     const Vec2<S> K_r = enmpc_gains<2>(p.eps_r).value();
     k_p_ = K_t(0);
@@ -289,6 +302,7 @@ template <typename S> class DiEnmpcController final : public Controller<S> {
     const Vec3<S>& C_r = C_r_.value();
     out->applied = Vec4<S>(C_t(0), C_r(0), C_r(1), C_r(2));
     out->status = status;
+    out->rejected_ticks = 0;
     S* d = out->diagnostics.data();
     for (int i = 0; i < 3; ++i) {
       d[i] = F_chi_(i);
@@ -319,6 +333,7 @@ template <typename S> class DiEnmpcController final : public Controller<S> {
   Vec3<S> u_t_ = Vec3<S>::Zero(), u_r_ = Vec3<S>::Zero();
   Vec3<S> F_chi_ = Vec3<S>::Zero(), F_theta_ = Vec3<S>::Zero();
   ControlCommand<S> last_;
+  RejectionCounter rejections_;
 };
 
 template <typename S> ConfigError DiEnmpcParameters<S>::validate() const {
@@ -327,7 +342,15 @@ template <typename S> ConfigError DiEnmpcParameters<S>::validate() const {
       .positive("di_enmpc.T", T)
       .merge(check_time_scales(time_scales()).error())
       .rule(di_substeps >= 1, "di_enmpc.di_substeps", di_substeps, "must be >= 1")
+      .rule(di_substeps <= kMaxDiSubsteps, "di_enmpc.di_substeps", di_substeps,
+            "must be <= 1000 (the substeps run inside one tick)")
       .in_open_range("di_enmpc.T_min_fraction", T_min_fraction, 0.0, 1.0);
+  c.rule(di_enmpc_detail::is_known(translational_update), "di_enmpc.translational_update",
+         static_cast<double>(static_cast<int>(translational_update)), "unknown DiUpdate");
+  c.rule(di_enmpc_detail::is_known(rotational_update), "di_enmpc.rotational_update",
+         static_cast<double>(static_cast<int>(rotational_update)), "unknown DiUpdate");
+  c.rule(yaw_row == YawReferenceRow::kWithReferenceDerivatives || yaw_row == YawReferenceRow::kPrinted,
+         "di_enmpc.yaw_row", static_cast<double>(static_cast<int>(yaw_row)), "unknown YawReferenceRow");
   c.merge(di_enmpc_detail::lp(alpha_t).validate("di_enmpc.alpha_t"))
       .merge(di_enmpc_detail::lp(alpha_r).validate("di_enmpc.alpha_r"))
       .merge(di_enmpc_detail::sym(M_t).validate("di_enmpc.M_t"))
@@ -336,7 +359,23 @@ template <typename S> ConfigError DiEnmpcParameters<S>::validate() const {
          "must be < pi/2 (dF_T/du_t is singular at |phi_d| = pi/2)");
   c.rule(T_min() < M_t(0), "di_enmpc.T_min_fraction", static_cast<double>(T_min_fraction),
          "T_min = fraction * m g must be < M_t[0]");
+  if (c.result().ok()) {
+    char rule[128];
+    std::snprintf(rule, sizeof rule, "must be > the hover thrust m g = %.6g N", static_cast<double>(model.m * model.g));
+    c.rule(M_t(0) > model.m * model.g, "di_enmpc.M_t[0]", static_cast<double>(M_t(0)), rule);
+  }
+  c.merge(input_check.validate("di_enmpc."));
   c.merge(observer.validate_discrete(T));
+  // The ENMPC error dynamics of both loops (eqs. 6, 10) sampled at T.
+  if (c.result().ok()) {
+    const auto K_t = enmpc_gains<2>(eps_t, "di_enmpc.eps_t");  // k_p, k_v (eqs. 6, 10)
+    const auto K_r = enmpc_gains<2>(eps_r, "di_enmpc.eps_r");  // k1, k2 (eqs. 6, 10)
+    c.merge(K_t.error()).merge(K_r.error());
+    if (c.result().ok()) {
+      c.merge(validate_sampled_error_dynamics<2>(K_t.value(), T, "di_enmpc.eps_t", eps_t));
+      c.merge(validate_sampled_error_dynamics<2>(K_r.value(), T, "di_enmpc.eps_r", eps_r));
+    }
+  }
   if (!c.result().ok() || allow_unstable_di) return c.result();
   // An explicit DI update must be stable at T near hover (METHOD §5.2): T lambda_max < 2.
   const auto trim = hover_trim(model);

@@ -27,6 +27,7 @@
 #pragma once
 
 #include <cmath>
+#include <cstdio>
 
 #include "helicontrol/control/baseline_core.hpp"
 
@@ -46,6 +47,7 @@ template <typename S> struct DobCsmcParameters {
   S M_t = S(18);          ///< main-rotor thrust limit, N
   Vec3<S> M_r = Vec3<S>(S(5), S(kPi<double> / 6), S(kPi<double> / 6));  ///< limits of [T_t (N), a1s, b1s (rad)]
   S T_min_fraction = S(0.2);  ///< thrust floor T_min = fraction * m g (METHOD §2.2)
+  InputCheckParameters<S> input_check;  ///< plausibility limits and degraded threshold (docs/safety.md)
 
   /// The METHOD §6 starting values (equal to the defaults).
   static DobCsmcParameters paper() { return DobCsmcParameters{}; }
@@ -60,6 +62,7 @@ template <typename S> struct DobCsmcParameters {
     c.M_t = M_t;
     c.M_r = M_r;
     c.T_min_fraction = T_min_fraction;
+    c.input_check = input_check;
     return c;
   }
 
@@ -73,6 +76,19 @@ template <typename S> struct DobCsmcParameters {
         .positive("dob_csmc.lambda_psi", lambda_psi)
         .positive("dob_csmc.c1_psi", c1_psi)
         .non_negative("dob_csmc.c2_psi", c2_psi);
+    if (!c.result().ok()) return c.result();
+    // On the surface the error has a triple pole at −λ, the linear reaching law adds −c1 (and −λ_ψ,
+    // −c1ψ for yaw; METHOD §6): each sampled at T needs |1 − T pole| < 1, i.e. pole T < 2.
+    const auto sampled = [&](const char* field, S pole) {
+      char rule[128];
+      std::snprintf(rule, sizeof rule, "pole T = %.6g must be < 2 (sampled error dynamics at T = %.6g s, METHOD §6)",
+                    static_cast<double>(pole * T), static_cast<double>(T));
+      c.rule(pole * T < S(2), field, static_cast<double>(pole), rule);
+    };
+    sampled("dob_csmc.lambda", lambda);
+    sampled("dob_csmc.c1", c1);
+    sampled("dob_csmc.lambda_psi", lambda_psi);
+    sampled("dob_csmc.c1_psi", c1_psi);
     return c.result();
   }
 };
@@ -99,6 +115,8 @@ template <typename S> class DobCsmcController final : public Controller<S> {
 
   const DobCsmcParameters<S>& parameters() const noexcept { return p_; }
   const BaselineCore<S>& core() const noexcept { return core_; }
+  /// Consecutive rejected ticks, rejections since reset() and the degraded threshold.
+  const RejectionCounter& rejections() const noexcept { return core_.rejections(); }
   /// Sliding variables of the last tick: [s_x, s_y, s_z, s_ψ].
   const Vec4<S>& sliding_variables() const noexcept { return s_; }
 

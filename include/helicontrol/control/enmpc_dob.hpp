@@ -40,6 +40,7 @@ template <typename S> struct EnmpcDobParameters {
   S M_t = S(18);        ///< main-rotor thrust limit, N (only T_m is an input of the baselines)
   Vec3<S> M_r = Vec3<S>(S(5), S(kPi<double> / 6), S(kPi<double> / 6));  ///< limits of [T_t (N), a1s, b1s (rad)]
   S T_min_fraction = S(0.2);  ///< thrust floor T_min = fraction * m g (METHOD §2.2)
+  InputCheckParameters<S> input_check;  ///< plausibility limits and degraded threshold (docs/safety.md)
 
   /// The METHOD §6 values (equal to the defaults).
   static EnmpcDobParameters paper() { return EnmpcDobParameters{}; }
@@ -54,6 +55,7 @@ template <typename S> struct EnmpcDobParameters {
     c.M_t = M_t;
     c.M_r = M_r;
     c.T_min_fraction = T_min_fraction;
+    c.input_check = input_check;
     return c;
   }
 
@@ -63,12 +65,13 @@ template <typename S> struct EnmpcDobParameters {
     c.merge(core().validate("enmpc."));
     c.rule(r_t == 0 || r_t == 1, "enmpc.r_t", r_t, "must be 0 or 1");
     if (!c.result().ok()) return c.result();
-    if (r_t == 0) {
-      c.merge(enmpc_gains<4, 0>(H_t, "enmpc.H_t").error());
-    } else {
-      c.merge(enmpc_gains<4, 1>(H_t, "enmpc.H_t").error());
-    }
-    c.merge(enmpc_gains<2, 0>(H_r, "enmpc.H_r").error());
+    const auto K_t = r_t == 0 ? enmpc_gains<4, 0>(H_t, "enmpc.H_t") : enmpc_gains<4, 1>(H_t, "enmpc.H_t");
+    const auto K_r = enmpc_gains<2, 0>(H_r, "enmpc.H_r");
+    c.merge(K_t.error()).merge(K_r.error());
+    if (!c.result().ok()) return c.result();
+    // The error dynamics of ν_p and ν_ψ (METHOD §5.1, §6) sampled at T.
+    c.merge(validate_sampled_error_dynamics<4>(K_t.value(), T, "enmpc.H_t", H_t));
+    c.merge(validate_sampled_error_dynamics<2>(K_r.value(), T, "enmpc.H_r", H_r));
     return c.result();
   }
 };
@@ -91,6 +94,8 @@ template <typename S> class EnmpcDobController final : public Controller<S> {
 
   const EnmpcDobParameters<S>& parameters() const noexcept { return p_; }
   const BaselineCore<S>& core() const noexcept { return core_; }
+  /// Consecutive rejected ticks, rejections since reset() and the degraded threshold.
+  const RejectionCounter& rejections() const noexcept { return core_.rejections(); }
   /// [K0, K1, K2, K3] of ν_p (METHOD §6).
   const Vec4<S>& translational_gains() const noexcept { return K_t_; }
   /// [K0ψ, K1ψ] of ν_ψ (METHOD §6).

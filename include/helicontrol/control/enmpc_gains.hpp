@@ -31,8 +31,12 @@
 #pragma once
 
 #include <cmath>
+#include <complex>
+#include <cstdio>
+#include <limits>
 
 #include <Eigen/Core>
+#include <Eigen/Eigenvalues>
 #include <Eigen/LU>
 
 #include "helicontrol/core/config_error.hpp"
@@ -118,10 +122,12 @@ Expected<Eigen::Matrix<S, Rho, 1>> enmpc_gains(S eps, const char* field = "eps")
   const double e = static_cast<double>(eps);
   Eigen::Matrix<S, Rho, 1> K;
   for (int j = 0; j < Rho; ++j) {
-    K(j) = static_cast<S>(c(j) * enmpc_detail::int_pow(e, j - Rho));  // K_j = c_j ε^(j−ρ)
-    if (!std::isfinite(K(j)))
+    const double k = c(j) * enmpc_detail::int_pow(e, j - Rho);  // K_j = c_j ε^(j−ρ)
+    // Checked before the conversion: a double beyond the range of S does not convert.
+    if (!(std::abs(k) <= static_cast<double>(std::numeric_limits<S>::max())))
       return ConfigError::make(field, static_cast<double>(eps),
                                "too small: an ENMPC gain c_j eps^(j-rho) overflows the scalar type");
+    K(j) = static_cast<S>(k);
   }
   return K;
 }
@@ -135,6 +141,39 @@ Eigen::Matrix<S, Rho, Rho> enmpc_error_dynamics_matrix(const Eigen::Matrix<S, Rh
   for (int i = 0; i + 1 < Rho; ++i) A(i, i + 1) = S(1);
   A.row(Rho - 1) = -K.transpose();
   return A;
+}
+
+/// The error dynamics e^(ρ) = −Σ K_i e^(i) sampled at period T (s): refused unless every root λ of
+/// s^ρ + Σ K_i s^i satisfies |1 + T λ| < 1, the forward-Euler stability test also applied to the
+/// observers (EHGO eq. 34, DOB METHOD §6). It is a necessary condition for a loop closed at T, not
+/// a proof of stability: it refuses horizons so short that the poles leave the sampling band
+/// (ρ = 2, r = 0: roots (−5/4 ± j √(85/48))/ε, so the test needs ε > 4T/3; ρ = 4, r = 0: the
+/// lightly damped pair (−0.24 ± 2.88j)/ε needs ε > 17.4 T).
+/// `field` and `value` name the horizon or gain in the message. Configuration-time code (double).
+template <int Rho, typename S>
+ConfigError validate_sampled_error_dynamics(const Eigen::Matrix<S, Rho, 1>& K, S T, const char* field, S value) {
+  ConfigCheck c;
+  c.positive("T", T);
+  for (int i = 0; i < Rho; ++i) c.finite(field, K(i));
+  if (!c.result().ok()) return c.result();
+  const Eigen::Matrix<double, Rho, Rho> A = enmpc_error_dynamics_matrix<Rho>(Eigen::Matrix<double, Rho, 1>(K.template cast<double>()));
+  const Eigen::EigenSolver<Eigen::Matrix<double, Rho, Rho>> eig(A, false);
+  if (eig.info() != Eigen::Success)
+    return ConfigError::make(field, static_cast<double>(value), "error dynamics: eigenvalues not computable");
+  const double t = static_cast<double>(T);
+  for (int i = 0; i < Rho; ++i) {
+    const std::complex<double> lambda = eig.eigenvalues()(i);
+    const double mag = std::abs(1.0 + t * lambda);
+    if (!(mag < 1.0)) {
+      char rule[176];
+      std::snprintf(rule, sizeof rule,
+                    "sampled error dynamics unstable: |1 + T lambda| = %.6g must be < 1 (T = %.6g s, lambda = "
+                    "%.6g%+.6gi, METHOD §5.1)",
+                    mag, t, lambda.real(), lambda.imag());
+      return ConfigError::make(field, static_cast<double>(value), rule);
+    }
+  }
+  return ConfigError();
 }
 
 /// Π written in horizon-scaled coordinates E_s = D E, D = diag(1, ε, ε², …, ε^(N−1)):
