@@ -1,0 +1,15 @@
+#!/usr/bin/env bash
+# Builds the test binaries with AddressSanitizer and UndefinedBehaviorSanitizer
+# (-DHELICONTROL_SANITIZE=ON) and runs the unit tests under them (docs/safety.md, "Sanitizers").
+# Any sanitizer report fails the run (-fno-sanitize-recover=all, halt_on_error).
+# Usage: scripts/sanitize.sh [build-dir]        (default build-san)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+build=${1:-build-san}
+bash scripts/install_deps.sh
+cmake -S . -B "$build" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DHELICONTROL_SANITIZE=ON \
+  -DHELICONTROL_BUILD_EXAMPLES=OFF -DHELICONTROL_BUILD_TOOLS=OFF >/dev/null
+cmake --build "$build" -j "$(nproc)"
+export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:strict_string_checks=1
+export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
+ctest --test-dir "$build" -L unit --output-on-failure -j "$(nproc)"
