@@ -166,12 +166,12 @@ inline ScenarioFile scenario_from_json(const nlohmann::json& j, JsonErrors* erro
     s.faults = FaultSchedule<double>();
     for (JsonObject& o : root.object_list("faults", kMaxFaults)) {
       Fault<double> fault;
-      int kind = 0;
-      if (!o.choice("kind", {"sensor-dropout", "sensor-stuck", "sensor-bias-step", "sensor-noise", "sensor-delay",
-                             "actuator-stuck", "thrust-loss", "actuator-lag"},
-                    &kind))
-        errors->add(o.path() + ".kind", "is required");
-      fault.kind = static_cast<FaultKind>(kind);
+      int fault_kind = 0;
+      if (!o.has("kind")) errors->add(o.path() + ".kind", "is required");
+      o.choice("kind", {"sensor-dropout", "sensor-stuck", "sensor-bias-step", "sensor-noise", "sensor-delay",
+                        "actuator-stuck", "thrust-loss", "actuator-lag"},
+               &fault_kind);
+      fault.kind = static_cast<FaultKind>(fault_kind);
       o.number("start_s", &fault.start_s);
       o.number("duration_s", &fault.duration_s, Range::positive());
       int group = 0;
