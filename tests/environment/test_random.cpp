@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
 #include <cstdint>
 #include <limits>
 #include <vector>
@@ -121,6 +122,30 @@ TEST(Rng, PortableLogMatchesStdLog) {
   EXPECT_EQ(detail::portable_log(1.0), 0.0);
   EXPECT_TRUE(std::isinf(detail::portable_log(0.0)));
   EXPECT_TRUE(std::isnan(detail::portable_log(-1.0)));
+}
+
+TEST(Rng, FrexpFromTheBitsEqualsStdFrexp) {
+  // The exponent split of portable_log is exact: the same mantissa and exponent as std::frexp,
+  // over random bit patterns of positive finite doubles (normal and subnormal) and the edges.
+  const auto check = [](double x) {
+    int e_ref = 0, e = 0;
+    const double m_ref = std::frexp(x, &e_ref);
+    const double m = detail::frexp_bits(x, &e);
+    ASSERT_EQ(m, m_ref) << "x = " << x;
+    ASSERT_EQ(e, e_ref) << "x = " << x;
+  };
+  for (double x : {1.0, 0.5, 0.75, 2.0, 3.0, std::numeric_limits<double>::min(),
+                   std::numeric_limits<double>::denorm_min(), std::numeric_limits<double>::max(), 4.9e-320})
+    check(x);
+  Rng r(77);
+  for (int i = 0; i < 200000; ++i) {
+    std::uint64_t bits = r.next_u64() & 0x7fffffffffffffffULL;
+    if (i % 4 == 0) bits &= 0x000fffffffffffffULL;  // a quarter subnormal
+    double x = 0.0;
+    std::memcpy(&x, &bits, sizeof x);
+    if (!(x > 0.0) || !std::isfinite(x)) continue;
+    check(x);
+  }
 }
 
 TEST(Rng, NormalMomentsOverOneMillionDraws) {

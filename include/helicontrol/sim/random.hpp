@@ -17,6 +17,7 @@
 
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <limits>
 
 namespace helicontrol {
@@ -37,9 +38,27 @@ constexpr std::uint64_t rotl64(std::uint64_t x, int k) noexcept {
   return (x << k) | (x >> (64 - k));
 }
 
+/// std::frexp of a finite x > 0 from the IEEE-754 binary64 fields: x = m 2^e with m in [0.5, 1).
+/// Exact, like std::frexp (the same m and e), but inline and without a library call.
+inline double frexp_bits(double x, int* e) noexcept {
+  std::uint64_t bits = 0;
+  std::memcpy(&bits, &x, sizeof bits);
+  int shift = 0;
+  if ((bits >> 52) == 0) {  // subnormal: scale by 2^54 (exact) to make it normal
+    x *= 18014398509481984.0;
+    std::memcpy(&bits, &x, sizeof bits);
+    shift = 54;
+  }
+  *e = static_cast<int>((bits >> 52) & 0x7ff) - 1022 - shift;
+  bits = (bits & 0x800fffffffffffffULL) | (std::uint64_t{1022} << 52);  // exponent of [0.5, 1)
+  double m = 0.0;
+  std::memcpy(&m, &bits, sizeof m);
+  return m;
+}
+
 /// Natural logarithm of a finite x > 0 from basic IEEE-754 operations only.
 ///
-/// x = m 2^e with m in [sqrt(1/2), sqrt(2)) (std::frexp is exact); then
+/// x = m 2^e with m in [sqrt(1/2), sqrt(2)) (frexp_bits is exact); then
 /// ln m = 2 atanh(t) = 2 (t + t^3/3 + t^5/5 + ...), t = (m - 1)/(m + 1), |t| <= 0.1716, and the
 /// series is summed up to t^23 (remainder below 2^-53). Accuracy: a few ulp. Returns -inf for
 /// x == 0 and NaN for x < 0 or NaN (callers in this file never pass those).
@@ -50,7 +69,7 @@ inline double portable_log(double x) noexcept {
   }
   if (!(x < std::numeric_limits<double>::infinity())) return x;
   int e = 0;
-  double m = std::frexp(x, &e);  // x = m 2^e, m in [0.5, 1)
+  double m = frexp_bits(x, &e);  // x = m 2^e, m in [0.5, 1)
   constexpr double kSqrtHalf = 0.70710678118654752440;
   if (m < kSqrtHalf) {
     m *= 2.0;  // exact
