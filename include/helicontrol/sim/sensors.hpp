@@ -12,8 +12,10 @@
 //
 // Random numbers: each sample() draws exactly one word w from the caller's Rng (the sensors'
 // stream of the run, e.g. Rng::stream(run_seed, RngStreams::kSensors)); group g then draws its
-// 3 noise and 3 walk normals from its own stream Rng::stream(w, g). So the draws of one group
-// never depend on another group's settings, and none depends on any setting at all.
+// 3 noise normals and then its 3 walk normals from its own stream Rng::stream(w, g). So the draws
+// of one group never depend on another group's settings, and the noise draws depend on no setting
+// at all. A group without bias walk (every bias_walk_sigma 0) skips its 3 walk draws: they come
+// after the noise draws of a stream used for nothing else, so this changes no number that is used.
 #pragma once
 
 #include <array>
@@ -173,20 +175,28 @@ template <typename S> class Sensors {
     Vec3<S> walk = Vec3<S>::Zero();
   };
 
-  explicit Sensors(const SensorParameters<S>& p) : p_(p) { reset(); }
+  explicit Sensors(const SensorParameters<S>& p) : p_(p) {
+    using std::sqrt;
+    sqrt_period_ = sqrt(p_.sample_period_s);
+    for (int g = 0; g < kNumSensorGroups; ++g)
+      walks_[static_cast<std::size_t>(g)] = !(p_.group(static_cast<SensorGroup>(g)).bias_walk_sigma.array() == S(0)).all();
+    reset();
+  }
 
   Vec3<S> channel(SensorGroup g, const Vec3<S>& x, std::uint64_t base, bool wrap_yaw) noexcept {
-    using std::sqrt;
     const SensorChannelParameters<S>& cp = p_.group(g);
     ChannelState& st = state_[static_cast<std::size_t>(g)];
     Rng rng = Rng::stream(base, static_cast<std::uint64_t>(g));
-    Vec3<S> eta, zeta;
+    Vec3<S> eta;
     for (int i = 0; i < 3; ++i) eta(i) = S(rng.normal());
-    for (int i = 0; i < 3; ++i) zeta(i) = S(rng.normal());
 
     Vec3<S> m = x + cp.bias + st.walk + cp.noise_sigma.cwiseProduct(eta);
     if (wrap_yaw) m(2) = wrap_angle(m(2));
-    st.walk += sqrt(p_.sample_period_s) * cp.bias_walk_sigma.cwiseProduct(zeta);
+    if (walks_[static_cast<std::size_t>(g)]) {
+      Vec3<S> zeta;
+      for (int i = 0; i < 3; ++i) zeta(i) = S(rng.normal());
+      st.walk += sqrt_period_ * cp.bias_walk_sigma.cwiseProduct(zeta);
+    }
 
     if (!st.primed) {
       for (auto& v : st.ring) v = m;
@@ -201,6 +211,8 @@ template <typename S> class Sensors {
   }
 
   SensorParameters<S> p_;
+  S sqrt_period_ = S(0);                                ///< sqrt(T), for the bias walk
+  std::array<bool, kNumSensorGroups> walks_{};          ///< group g has a bias walk
   std::array<ChannelState, kNumSensorGroups> state_{};
   Measurement<S> last_;
   SensorStatus status_ = SensorStatus::kOk;
