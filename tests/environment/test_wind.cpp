@@ -444,6 +444,58 @@ TEST(WindField, SameSeedSameRunBitForBitDifferentSeedsDiffer) {
   EXPECT_EQ(differ, 2000);
 }
 
+TEST(WindField, StepIsItsDefinitionFromThePublicFormulas) {
+  // The per-tick constants are evaluated once at construction; the result must stay the
+  // composition of the public formulas (file header of sim/wind.hpp): mean = MeanWind, V =
+  // max(|v - mean|, U(h), floor), u: e^-hu x + sqrt(1 - e^-2hu) eta, v/w: discretise_lateral of
+  // the scale lengths, output sigma * (x_u, c x_v, c x_w) rotated into NED. Varying altitude and
+  // velocity; agreement to rounding (the reconstruction may order a product differently).
+  const WindParameters<double> p = gusty_moderate();
+  auto f = WindField<double>::create(p).value_or_throw();
+  const MeanWind<double> mean = p.mean_wind();
+  Rng rng(31), mirror(31), path(5);
+  const double dt = 0.004;
+  double xu = 0.0;
+  Vec2<double> xv = Vec2<double>::Zero(), xw = Vec2<double>::Zero();
+  const Vec2<double> c = DrydenTurbulence<double>::lateral_output();
+  const double sigma_w = ref_sigma_w(p.w20_mps) * p.turbulence_scale;
+  for (std::int64_t k = 0; k < 3000; ++k) {
+    const Vec3<double> pos(0.1 * k, 0.0, -(2.0 + 30.0 * path.uniform()));
+    const Vec3<double> vel(4.0 * path.uniform() - 2.0, 4.0 * path.uniform() - 2.0, 0.5 * path.uniform());
+    const Vec3<double> w = f.step(rng, k, dt, pos, vel);
+
+    const double h = -pos(2);
+    const Vec3<double> m = mean.velocity_ned(h);
+    double V = (vel - m).norm();
+    V = std::max(V, mean.speed(h));
+    V = std::max(V, p.speed_floor_mps);
+    const double eta_u = mirror.normal();
+    const Vec2<double> eta_v(mirror.normal(), mirror.normal());
+    const Vec2<double> eta_w(mirror.normal(), mirror.normal());
+    if (k == 0) {
+      xu = eta_u;
+      xv << 0.5 * eta_v(0), 0.5 * (eta_v(0) + eta_v(1));
+      xw << 0.5 * eta_w(0), 0.5 * (eta_w(0) + eta_w(1));
+    } else {
+      const double hu = V * dt / ref_length_uv(h);
+      xu = std::exp(-hu) * xu + std::sqrt(1.0 - std::exp(-2.0 * hu)) * eta_u;
+      const auto sv = DrydenTurbulence<double>::discretise_lateral(V * dt / ref_length_uv(h));
+      xv = sv.phi * xv + sv.chol * eta_v;
+      const auto sw = DrydenTurbulence<double>::discretise_lateral(V * dt / ref_length_w(h));
+      xw = sw.phi * xw + sw.chol * eta_w;
+    }
+    const double su = ref_sigma_uv(p.w20_mps, h) * p.turbulence_scale;
+    const Vec3<double> axes(su * xu, su * c.dot(xv), sigma_w * c.dot(xw));
+    const Vec3<double> eu = mean.towards_unit_ned();
+    Mat3<double> r;
+    r << eu(0), -eu(1), 0, eu(1), eu(0), 0, 0, 0, 1;
+    Vec3<double> gust = Vec3<double>::Zero();
+    for (int i = 0; i < p.num_gusts; ++i) gust += p.gusts[static_cast<std::size_t>(i)].velocity_ned(double(k) * dt);
+    const Vec3<double> want = m + r * axes + gust;
+    for (int i = 0; i < 3; ++i) ASSERT_NEAR(w(i), want(i), 1e-12 * (1.0 + std::abs(want(i)))) << "tick " << k;
+  }
+}
+
 TEST(WindField, TotalIsMeanPlusTurbulencePlusGust) {
   auto f = WindField<double>::create(gusty_moderate()).value_or_throw();
   Rng rng(4);

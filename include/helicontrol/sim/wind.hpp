@@ -96,11 +96,8 @@ template <typename S> S dryden_sigma_uv(S w20_mps, S altitude_m) {
 
 namespace detail {
 
-/// Regularised lower incomplete gamma function P(n, x) = 1 - e^-x sum_{k<n} x^k / k! for an
-/// integer n >= 1 and x >= 0. For x < 1 it is summed as e^-x sum_{k>=n} x^k / k! (positive terms,
-/// no cancellation, exact to rounding even when P ~ x^n is tiny).
-template <typename S> S gamma_p_int(int n, S x) noexcept {
-  using std::exp;
+/// gamma_p_int(n, x) with e^-x supplied by the caller (one exponential shared by several n).
+template <typename S> S gamma_p_int_given_exp(int n, S x, S exp_minus_x) noexcept {
   if (!(x > S(0))) return S(0);
   S term = S(1);
   if (x < S(1)) {
@@ -111,14 +108,23 @@ template <typename S> S gamma_p_int(int n, S x) noexcept {
       sum += term;
       if (term <= sum * std::numeric_limits<S>::epsilon()) break;
     }
-    return exp(-x) * sum;
+    return exp_minus_x * sum;
   }
   S partial = S(1);
   for (int k = 1; k < n; ++k) {
     term *= x / S(k);
     partial += term;
   }
-  return S(1) - exp(-x) * partial;
+  return S(1) - exp_minus_x * partial;
+}
+
+/// Regularised lower incomplete gamma function P(n, x) = 1 - e^-x sum_{k<n} x^k / k! for an
+/// integer n >= 1 and x >= 0. For x < 1 it is summed as e^-x sum_{k>=n} x^k / k! (positive terms,
+/// no cancellation, exact to rounding even when P ~ x^n is tiny).
+template <typename S> S gamma_p_int(int n, S x) noexcept {
+  using std::exp;
+  if (!(x > S(0))) return S(0);
+  return gamma_p_int_given_exp(n, x, exp(-x));
 }
 
 }  // namespace detail
@@ -166,6 +172,31 @@ template <typename S> struct MeanWind {
   /// Mean wind velocity (NED, m/s) at altitude h (m).
   Vec3<S> velocity_ned(S altitude_m) const noexcept { return speed(altitude_m) * towards_unit_ned(); }
 };
+
+namespace detail {
+
+/// MeanWind with its constants evaluated once: ln(20 ft / z0) and the unit vector the wind blows
+/// towards. speed() and velocity_ned() are the same arithmetic as MeanWind's (bit for bit).
+template <typename S> struct MeanWindConstants {
+  S w20_mps = S(0);
+  S reference_log = S(1);                ///< ln(20 ft / z0)
+  Vec3<S> towards = Vec3<S>::Zero();     ///< MeanWind::towards_unit_ned()
+
+  MeanWindConstants() = default;
+  explicit MeanWindConstants(const MeanWind<S>& m) : w20_mps(m.w20_mps), towards(m.towards_unit_ned()) {
+    using std::log;
+    reference_log = log(kWindReferenceHeightFt<S> / kSurfaceRoughnessFt<S>);
+  }
+  S speed(S altitude_m) const noexcept {
+    using std::log;
+    const S h_ft = clamp(altitude_m / kMetersPerFoot<S>, kDrydenMinAltitudeFt<S>,
+                         std::numeric_limits<S>::max());
+    const S u = w20_mps * log(h_ft / kSurfaceRoughnessFt<S>) / reference_log;
+    return u > S(0) ? u : S(0);
+  }
+};
+
+}  // namespace detail
 
 // ---- Dryden turbulence ------------------------------------------------------------------------
 
@@ -239,11 +270,7 @@ template <typename S> class DrydenTurbulence {
 
   /// V = max(airspeed, U(h), speed_floor), m/s (METHOD §7's hover floor).
   S effective_speed(S airspeed_mps, S altitude_m) const {
-    S v = airspeed_mps;
-    if (!(v >= S(0)) || !std::isfinite(v)) v = S(0);
-    const S u = mean_.speed(altitude_m);
-    if (u > v) v = u;
-    return v > p_.speed_floor_mps ? v : p_.speed_floor_mps;
+    return effective_speed_given_mean(airspeed_mps, mean_.speed(altitude_m));
   }
 
   /// Output row c of the normalised lateral filter.
@@ -266,9 +293,10 @@ template <typename S> class DrydenTurbulence {
     const S e = exp(-h);
     d.phi << e, e * h, S(0), e;
     const S x = S(2) * h;
-    const S q11 = detail::gamma_p_int(3, x) / S(4);
-    const S q12 = detail::gamma_p_int(2, x) / S(4);
-    const S q22 = detail::gamma_p_int(1, x) / S(2);
+    const S e2 = x > S(0) ? exp(-x) : S(0);  // shared by the three P(n, 2h)
+    const S q11 = detail::gamma_p_int_given_exp(3, x, e2) / S(4);
+    const S q12 = detail::gamma_p_int_given_exp(2, x, e2) / S(4);
+    const S q22 = detail::gamma_p_int_given_exp(1, x, e2) / S(2);
     d.q << q11, q12, q12, q22;
     const S l11 = sqrt(q11);
     const S l21 = l11 > S(0) ? q12 / l11 : S(0);
@@ -279,7 +307,7 @@ template <typename S> class DrydenTurbulence {
 
   /// Rotation from wind axes [u, v, w] to NED (columns: e_u, e_v, e_w).
   Mat3<S> wind_axes_to_ned() const {
-    const Vec3<S> eu = mean_.towards_unit_ned();
+    const Vec3<S> eu = mean_.towards;
     Mat3<S> r;
     r << eu(0), -eu(1), S(0),  //
         eu(1), eu(0), S(0),    //
@@ -293,6 +321,14 @@ template <typename S> class DrydenTurbulence {
   /// The first step after construction/reset draws the stationary state instead of advancing
   /// (start_stationary) or advances from zero.
   Vec3<S> step(Rng& rng, S altitude_m, S airspeed_mps, S dt) noexcept {
+    const S alt = std::isfinite(altitude_m) ? altitude_m : S(0);
+    return step_given_mean_speed(rng, altitude_m, airspeed_mps, dt, mean_.speed(alt));
+  }
+
+  /// step() with U(h) of the altitude already known (WindField evaluates it once per tick):
+  /// `mean_speed_mps` must be MeanWind::speed of the altitude step() would use (0 when it is
+  /// not finite). The same arithmetic as step().
+  Vec3<S> step_given_mean_speed(Rng& rng, S altitude_m, S airspeed_mps, S dt, S mean_speed_mps) noexcept {
     status_ = WindStatus::kOk;
     if (!std::isfinite(dt) || !(dt > S(0))) {
       status_ = WindStatus::kInvalidTimeStep;
@@ -306,6 +342,9 @@ template <typename S> class DrydenTurbulence {
     const Vec2<S> eta_v(S(rng.normal()), S(rng.normal()));
     const Vec2<S> eta_w(S(rng.normal()), S(rng.normal()));
 
+    // Scale lengths and intensities at this altitude, each evaluated once (L_u = L_v, sigma_u = sigma_v).
+    const S length_uv = length_u(alt);
+    const S sigma_uv = sigma_u(alt);
     if (!started_) {
       started_ = true;
       if (p_.start_stationary) {
@@ -314,15 +353,14 @@ template <typename S> class DrydenTurbulence {
         xv_ << S(0.5) * eta_v(0), S(0.5) * (eta_v(0) + eta_v(1));
         xw_ << S(0.5) * eta_w(0), S(0.5) * (eta_w(0) + eta_w(1));
       } else {
-        advance(alt, vel, dt, eta_u, eta_v, eta_w);
+        advance(alt, vel, dt, mean_speed_mps, length_uv, eta_u, eta_v, eta_w);
       }
     } else {
-      advance(alt, vel, dt, eta_u, eta_v, eta_w);
+      advance(alt, vel, dt, mean_speed_mps, length_uv, eta_u, eta_v, eta_w);
     }
 
-    const Vec2<S> c = lateral_output();
-    wind_axes_ << sigma_u(alt) * xu_, sigma_v(alt) * c.dot(xv_), sigma_w(alt) * c.dot(xw_);
-    ned_ = wind_axes_to_ned() * wind_axes_;
+    wind_axes_ << sigma_uv * xu_, sigma_uv * lateral_c_.dot(xv_), sigma_w_ * lateral_c_.dot(xw_);
+    ned_ = axes_to_ned_ * wind_axes_;
     return ned_;
   }
 
@@ -344,26 +382,43 @@ template <typename S> class DrydenTurbulence {
 
  private:
   explicit DrydenTurbulence(const DrydenParameters<S>& p) : p_(p) {
-    mean_.w20_mps = p.w20_mps;
-    mean_.from_direction_rad = p.from_direction_rad;
+    MeanWind<S> mean;
+    mean.w20_mps = p.w20_mps;
+    mean.from_direction_rad = p.from_direction_rad;
+    mean_ = detail::MeanWindConstants<S>(mean);
+    // Constants of every step, evaluated once (the same values step() used to recompute).
+    axes_to_ned_ = wind_axes_to_ned();
+    lateral_c_ = lateral_output();
+    sigma_w_ = sigma_w(S(0));
     reset();
   }
 
-  void advance(S alt, S airspeed, S dt, S eta_u, const Vec2<S>& eta_v, const Vec2<S>& eta_w) noexcept {
+  S effective_speed_given_mean(S airspeed_mps, S mean_speed_mps) const {
+    S v = airspeed_mps;
+    if (!(v >= S(0)) || !std::isfinite(v)) v = S(0);
+    if (mean_speed_mps > v) v = mean_speed_mps;
+    return v > p_.speed_floor_mps ? v : p_.speed_floor_mps;
+  }
+
+  void advance(S alt, S airspeed, S dt, S mean_speed, S length_uv, S eta_u, const Vec2<S>& eta_v,
+               const Vec2<S>& eta_w) noexcept {
     using std::exp;
     using std::expm1;
     using std::sqrt;
-    const S v = effective_speed(airspeed, alt);
-    const S hu = v * dt / length_u(alt);
+    const S v = effective_speed_given_mean(airspeed, mean_speed);
+    const S hu = v * dt / length_uv;
     xu_ = exp(-hu) * xu_ + sqrt(-expm1(S(-2) * hu)) * eta_u;  // 1 - phi^2 without cancellation
-    const LateralStep sv = discretise_lateral(v * dt / length_v(alt));
+    const LateralStep sv = discretise_lateral(v * dt / length_uv);  // L_v = L_u
     xv_ = sv.phi * xv_ + sv.chol * eta_v;
     const LateralStep sw = discretise_lateral(v * dt / length_w(alt));
     xw_ = sw.phi * xw_ + sw.chol * eta_w;
   }
 
   DrydenParameters<S> p_;
-  MeanWind<S> mean_;
+  detail::MeanWindConstants<S> mean_;
+  Mat3<S> axes_to_ned_ = Mat3<S>::Identity();
+  Vec2<S> lateral_c_ = Vec2<S>::Zero();
+  S sigma_w_ = S(0);
   bool started_ = false;
   S xu_ = S(0);
   Vec2<S> xv_ = Vec2<S>::Zero();
@@ -512,9 +567,11 @@ template <typename S> class WindField {
     const bool pos_ok = all_finite(position_ned);
     const bool vel_ok = all_finite(velocity_ned);
     const S altitude = pos_ok ? -position_ned(2) : S(0);  // S(0) clamps to the 10 ft floor
-    mean_ = mean_wind_.velocity_ned(altitude);
+    const S alt = std::isfinite(altitude) ? altitude : S(0);  // what the turbulence uses
+    const S mean_speed = mean_constants_.speed(alt);          // U(h), once per tick
+    mean_ = mean_speed * mean_constants_.towards;              // MeanWind::velocity_ned(altitude)
     const S airspeed = vel_ok ? (velocity_ned - mean_).norm() : S(0);
-    turbulence_ = dryden_.step(rng, altitude, airspeed, dt);
+    turbulence_ = dryden_.step_given_mean_speed(rng, altitude, airspeed, dt, mean_speed);
     const S t = static_cast<S>(tick) * dt;
     gust_.setZero();
     for (int i = 0; i < p_.num_gusts; ++i) gust_ += p_.gusts[static_cast<std::size_t>(i)].velocity_ned(t);
@@ -543,10 +600,11 @@ template <typename S> class WindField {
 
  private:
   WindField(const WindParameters<S>& p, const DrydenTurbulence<S>& d)
-      : p_(p), mean_wind_(p.mean_wind()), dryden_(d) {}
+      : p_(p), mean_wind_(p.mean_wind()), mean_constants_(mean_wind_), dryden_(d) {}
 
   WindParameters<S> p_;
   MeanWind<S> mean_wind_;
+  detail::MeanWindConstants<S> mean_constants_;
   DrydenTurbulence<S> dryden_;
   Vec3<S> mean_ = Vec3<S>::Zero();
   Vec3<S> turbulence_ = Vec3<S>::Zero();
