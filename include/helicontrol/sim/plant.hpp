@@ -84,7 +84,28 @@ template <typename S> struct PlantParameters {
   }
 };
 
+/// Sine and cosine of one angle, as the plant needs them.
+template <typename S> struct PlantSinCos {
+  S s, c;
+};
+
+namespace detail {
+/// The single place where the truth plant evaluates trigonometric functions (every angle of a
+/// derivative goes through here once).
+template <typename S> inline PlantSinCos<S> plant_sincos(S x) noexcept {
+  using std::cos;
+  using std::sin;
+  return PlantSinCos<S>{sin(x), cos(x)};
+}
+}  // namespace detail
+
 /// The truth plant: constant parameters; the state lives outside (one plant serves many runs).
+///
+/// The derivative is evaluated by one fused function (no temporaries, each angle's sine and
+/// cosine once, the reciprocals 1/m, 1/J_i, 1/tau_i and the tail-torque switch computed at
+/// construction). It evaluates exactly the equations of the file header, i.e. those of
+/// model/kinematics.hpp and model/rotor.hpp (METHOD §2.1, §3); tests/sim/test_plant_fused.cpp
+/// checks it against them.
 template <typename S> class Plant {
  public:
   using Scalar = S;
@@ -104,45 +125,56 @@ template <typename S> class Plant {
   /// (NED, m/s), and the actuator lags. Non-finite results are left to the simulator's divergence
   /// check (the plant is the truth: it is not clamped).
   State derivative(const State& x, const Input& u_cmd, const Vec3<S>& wind) const noexcept {
-    const HelicopterParameters<S>& b = params_.body;
-    const Vec3<S> v = x.template segment<3>(PlantIndex::kVelocity);
-    const Vec3<S> eta = x.template segment<3>(PlantIndex::kEuler);
-    const Vec3<S> eta_dot = x.template segment<3>(PlantIndex::kEulerRate);
-    const Vec4<S> act = x.template segment<4>(PlantIndex::kActuator);
-    const S T_m = act(0);
-    const Vec3<S> u_r(act(1), act(2), act(3));
-
-    const EulerTrig<S> t(eta);
-    const FlappingTrig<S> f(u_r);
-    Vec3<S> f_body = main_rotor_force(f, T_m);
-    f_body(1) -= u_r(0);  // tail-rotor side force Y_T = -T_t
-    const Mat3<S> R = rotation_body_to_ned(t);
-    const Vec3<S> tau = body_moment(b, u_r, f, T_m);
-
+    const Held held = hold_terms(u_cmd, wind);
     State dx;
-    dx.template segment<3>(PlantIndex::kPosition) = v;
-    dx.template segment<3>(PlantIndex::kVelocity) =
-        Vec3<S>(S(0), S(0), b.g) + R * f_body / b.m + params_.drag_rate * (wind - v);
-    dx.template segment<3>(PlantIndex::kEuler) = eta_dot;
-    dx.template segment<3>(PlantIndex::kEulerRate) =
-        euler_acceleration(t, euler_rate_matrix_inverse(t), Vec3<S>(b.Ixx, b.Iyy, b.Izz), eta_dot, tau);
-    for (int i = 0; i < 4; ++i) {
-      const S tau_i = params_.actuator_tau(i);
-      dx(PlantIndex::kActuator + i) = tau_i > S(0) ? (u_cmd(i) - act(i)) / tau_i : S(0);
-    }
+    derivative_into(x.data(), held, dx.data());
     return dx;
+  }
+
+  /// `substeps` classical RK4 steps of length h of x' = derivative(x, u_cmd, wind) in place, with
+  /// u_cmd and wind held (the same arithmetic as rk4_step of integrate/rk4.hpp on derivative():
+  /// x + h/6 (k1 + 2 k2 + 2 k3 + k4)), without temporaries of the state type.
+  void integrate(State* x, const Input& u_cmd, const Vec3<S>& wind, S h, int substeps) const noexcept {
+    const Held held = hold_terms(u_cmd, wind);
+    const S half = h / S(2);
+    const S sixth = h / S(6);
+    S* const xp = x->data();
+    S k[16], sum[16], stage[16];
+    for (int n = 0; n < substeps; ++n) {
+      derivative_into(xp, held, k);
+      for (int i = 0; i < 16; ++i) {
+        sum[i] = k[i];
+        stage[i] = xp[i] + half * k[i];
+      }
+      derivative_into(stage, held, k);
+      for (int i = 0; i < 16; ++i) {
+        sum[i] += S(2) * k[i];
+        stage[i] = xp[i] + half * k[i];
+      }
+      derivative_into(stage, held, k);
+      for (int i = 0; i < 16; ++i) {
+        sum[i] += S(2) * k[i];
+        stage[i] = xp[i] + h * k[i];
+      }
+      derivative_into(stage, held, k);
+      for (int i = 0; i < 16; ++i) xp[i] += sixth * (sum[i] + k[i]);
+    }
   }
 
   /// Applies the zero-order hold of a new command at a tick: actuators without lag jump to it.
   void hold(State* x, const Input& u_cmd) const noexcept {
     for (int i = 0; i < 4; ++i)
-      if (!(params_.actuator_tau(i) > S(0))) (*x)(PlantIndex::kActuator + i) = u_cmd(i);
+      if (!lagged_[i]) (*x)(PlantIndex::kActuator + i) = u_cmd(i);
   }
 
   /// Body rates omega = W(eta) eta_dot of a state (what a gyro measures).
   static Vec3<S> body_rate(const State& x) {
-    const EulerTrig<S> t(Vec3<S>(x.template segment<3>(PlantIndex::kEuler)));
-    return euler_rate_matrix(t) * x.template segment<3>(PlantIndex::kEulerRate);
+    const PlantSinCos<S> ph = detail::plant_sincos(x(PlantIndex::kEuler));
+    const PlantSinCos<S> th = detail::plant_sincos(x(PlantIndex::kEuler + 1));
+    const S dphi = x(PlantIndex::kEulerRate), dth = x(PlantIndex::kEulerRate + 1),
+            dpsi = x(PlantIndex::kEulerRate + 2);
+    // omega = W(eta) eta_dot, W of model/kinematics.hpp (METHOD §2.1).
+    return Vec3<S>(dphi - th.s * dpsi, ph.c * dth + ph.s * th.c * dpsi, -ph.s * dth + ph.c * th.c * dpsi);
   }
 
   /// False once the state is non-finite or the tilt leaves the plant's Euler-angle domain.
@@ -153,8 +185,119 @@ template <typename S> class Plant {
   }
 
  private:
-  explicit Plant(const PlantParameters<S>& params) : params_(params) {}
+  /// What stays constant while a command and a wind are held: v_dot's constant part
+  /// g e3 + k_d w and the commands.
+  struct Held {
+    S gravity_plus_drag_wind[3];
+    S u[4];
+  };
+
+  explicit Plant(const PlantParameters<S>& params) : params_(params) {
+    const HelicopterParameters<S>& b = params_.body;
+    inv_m_ = S(1) / b.m;
+    inertia_[0] = b.Ixx;
+    inertia_[1] = b.Iyy;
+    inertia_[2] = b.Izz;
+    for (int i = 0; i < 3; ++i) inv_inertia_[i] = S(1) / inertia_[i];
+    for (int i = 0; i < 4; ++i) {
+      lagged_[i] = params_.actuator_tau(i) > S(0);
+      inv_tau_[i] = lagged_[i] ? S(1) / params_.actuator_tau(i) : S(0);
+    }
+    tail_pitch_torque_ = b.s_T != S(0);
+  }
+
+  Held hold_terms(const Input& u_cmd, const Vec3<S>& wind) const noexcept {
+    Held held;
+    const S kd = params_.drag_rate;
+    held.gravity_plus_drag_wind[0] = kd * wind(0);
+    held.gravity_plus_drag_wind[1] = kd * wind(1);
+    held.gravity_plus_drag_wind[2] = params_.body.g + kd * wind(2);
+    for (int i = 0; i < 4; ++i) held.u[i] = u_cmd(i);
+    return held;
+  }
+
+  /// dx = f(x) for the held command and wind; x and dx are 16 scalars in PlantIndex order.
+  void derivative_into(const S* x, const Held& held, S* dx) const noexcept {
+    using std::abs;
+    using std::sqrt;
+    const HelicopterParameters<S>& b = params_.body;
+    const S vn = x[PlantIndex::kVelocity], ve = x[PlantIndex::kVelocity + 1], vd = x[PlantIndex::kVelocity + 2];
+    const S dphi = x[PlantIndex::kEulerRate], dth = x[PlantIndex::kEulerRate + 1],
+            dpsi = x[PlantIndex::kEulerRate + 2];
+    const S T_m = x[PlantIndex::kActuator], T_t = x[PlantIndex::kActuator + 1];
+    const S a1s = x[PlantIndex::kActuator + 2], b1s = x[PlantIndex::kActuator + 3];
+
+    const PlantSinCos<S> ph = detail::plant_sincos(x[PlantIndex::kEuler]);
+    const PlantSinCos<S> th = detail::plant_sincos(x[PlantIndex::kEuler + 1]);
+    const PlantSinCos<S> ps = detail::plant_sincos(x[PlantIndex::kEuler + 2]);
+    const PlantSinCos<S> fa = detail::plant_sincos(a1s);
+    const PlantSinCos<S> fb = detail::plant_sincos(b1s);
+
+    // Body force f_b = [X_M, Y_M + Y_T, Z_M] = T_m [-sin a1s, sin b1s, -cos a1s cos b1s] + [0, -T_t, 0]
+    // (METHOD §2.1, §3; model/rotor.hpp main_rotor_force).
+    const S cacb = fa.c * fb.c;
+    const S fx = -T_m * fa.s, fy = T_m * fb.s - T_t, fz = -T_m * cacb;
+
+    // v_dot = g e3 + R(eta) f_b / m + k_d (w - v), R = Rz(psi) Ry(theta) Rx(phi) (model/kinematics.hpp).
+    const S spsth = ph.s * th.s, cpsth = ph.c * th.s;
+    const S r00 = th.c * ps.c, r01 = spsth * ps.c - ph.c * ps.s, r02 = cpsth * ps.c + ph.s * ps.s;
+    const S r10 = th.c * ps.s, r11 = spsth * ps.s + ph.c * ps.c, r12 = cpsth * ps.s - ph.s * ps.c;
+    const S r20 = -th.s, r21 = ph.s * th.c, r22 = ph.c * th.c;
+    const S kd = params_.drag_rate;
+    dx[PlantIndex::kPosition] = vn;
+    dx[PlantIndex::kPosition + 1] = ve;
+    dx[PlantIndex::kPosition + 2] = vd;
+    dx[PlantIndex::kVelocity] = held.gravity_plus_drag_wind[0] + (r00 * fx + r01 * fy + r02 * fz) * inv_m_ - kd * vn;
+    dx[PlantIndex::kVelocity + 1] =
+        held.gravity_plus_drag_wind[1] + (r10 * fx + r11 * fy + r12 * fz) * inv_m_ - kd * ve;
+    dx[PlantIndex::kVelocity + 2] =
+        held.gravity_plus_drag_wind[2] + (r20 * fx + r21 * fy + r22 * fz) * inv_m_ - kd * vd;
+
+    // Body moment tau_b (METHOD §2.1; model/rotor.hpp body_moment) with the plant's K_beta, s_T.
+    const S aT_m = abs(T_m);
+    const S Q_M = b.C_QM * aT_m * sqrt(aT_m) + b.D_QM;
+    S tail_pitch = S(0);
+    if (tail_pitch_torque_) {
+      const S aT_t = abs(T_t);
+      tail_pitch = b.s_T * (b.C_QT * aT_t * sqrt(aT_t) + b.D_QT);
+    }
+    const S tau0 = b.h_M * T_m * fb.s - b.y_M * T_m * cacb + b.K_beta * b1s - b.h_T * T_t - Q_M * fa.s;
+    const S tau1 = b.h_M * T_m * fa.s + b.l_M * T_m * cacb + b.K_beta * a1s + Q_M * fb.s + tail_pitch;
+    const S tau2 = b.l_M * T_m * fb.s + b.y_M * T_m * fa.s - Q_M * cacb + b.l_T * T_t;
+
+    // eta_ddot = W^-1 [ J^-1 (tau - omega x J omega) - Wdot eta_dot ], omega = W eta_dot
+    // (METHOD §2.1; model/kinematics.hpp euler_acceleration).
+    const S w0 = dphi - th.s * dpsi;
+    const S w1 = ph.c * dth + ph.s * th.c * dpsi;
+    const S w2 = -ph.s * dth + ph.c * th.c * dpsi;
+    const S j0 = inertia_[0] * w0, j1 = inertia_[1] * w1, j2 = inertia_[2] * w2;
+    const S wd0 = (tau0 - (w1 * j2 - w2 * j1)) * inv_inertia_[0];
+    const S wd1 = (tau1 - (w2 * j0 - w0 * j2)) * inv_inertia_[1];
+    const S wd2 = (tau2 - (w0 * j1 - w1 * j0)) * inv_inertia_[2];
+    const S a0 = wd0 + th.c * dth * dpsi;
+    const S a1 = wd1 - (-ph.s * dphi * dth + (ph.c * th.c * dphi - spsth * dth) * dpsi);
+    const S a2 = wd2 - (-ph.c * dphi * dth - (ph.s * th.c * dphi + cpsth * dth) * dpsi);
+    const S inv_c = S(1) / th.c;
+    const S tan_th = th.s * inv_c;
+    dx[PlantIndex::kEuler] = dphi;
+    dx[PlantIndex::kEuler + 1] = dth;
+    dx[PlantIndex::kEuler + 2] = dpsi;
+    dx[PlantIndex::kEulerRate] = a0 + ph.s * tan_th * a1 + ph.c * tan_th * a2;
+    dx[PlantIndex::kEulerRate + 1] = ph.c * a1 - ph.s * a2;
+    dx[PlantIndex::kEulerRate + 2] = (ph.s * a1 + ph.c * a2) * inv_c;
+
+    // First-order actuator lags u_act' = (u_cmd - u_act) / tau_i; tau_i = 0: no lag (METHOD §3).
+    for (int i = 0; i < 4; ++i)
+      dx[PlantIndex::kActuator + i] = lagged_[i] ? (held.u[i] - x[PlantIndex::kActuator + i]) * inv_tau_[i] : S(0);
+  }
+
   PlantParameters<S> params_;
+  S inv_m_ = S(1);
+  S inertia_[3] = {S(1), S(1), S(1)};
+  S inv_inertia_[3] = {S(1), S(1), S(1)};
+  S inv_tau_[4] = {S(0), S(0), S(0), S(0)};
+  bool lagged_[4] = {false, false, false, false};
+  bool tail_pitch_torque_ = false;
 };
 
 /// A plant trim: the inputs and attitude that hold the plant still at a point with heading psi in

@@ -150,8 +150,7 @@ template <typename S> class Simulator {
       const PlantInput<S> u = config_.faults.empty() ? held : faults_.actuators(t_k, held);
       const Plant<S>& plant = faults_.lag_active(t_k) ? plant_lagged_ : plant_;
       plant.hold(&x, u);
-      const auto f = [&](S, const PlantState<S>& s) { return plant.derivative(s, u, w); };
-      for (int i = 0; i < config_.substeps; ++i) x = rk4_step(f, t_k + S(i) * h, x, h);
+      plant.integrate(&x, u, w, h, config_.substeps);  // N RK4 substeps (the autonomous plant: no t)
       if (log) log->record(row);
       result.ticks_run = k + 1;
       if (!plant_.state_valid(x)) {
