@@ -29,7 +29,7 @@ Expected<ScenarioRun<S>> fly_scenario(const Scenario<S>& scenario, std::uint64_t
   if (!e.ok()) return e;
   auto sim = Simulator<S>::create(scenario.simulation_config(seed));
   if (!sim.ok()) return sim.error();
-  const ScenarioReference<S> reference = scenario.reference_fn();
+  const MemoizedScenarioReference<S> reference(scenario.reference_fn());  // the same values, each sample once
   const PlantTrim<S> trim = sim->trim_at(reference(0));
   PlantState<S> x0 = trim.state;
   x0.template segment<3>(PlantIndex::kPosition) += scenario.start_offset;

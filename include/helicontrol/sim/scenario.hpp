@@ -10,6 +10,7 @@
 //    uncertainty set, other wind and other seeds, on which every controller's gains are tuned.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <vector>
 
@@ -58,6 +59,58 @@ template <typename S> struct ScenarioReference {
     }
     return hold(k);
   }
+};
+
+/// A ScenarioReference for one run, evaluated tick after tick: with numerical derivatives every
+/// tick needs the profile at k, k-1, ..., k-4, and this keeps the last 8 profile samples, so each
+/// tick evaluates the profile once instead of five times. The result is the same as the wrapped
+/// ScenarioReference's, bit for bit, for any tick in any order (a sample is only reused for the
+/// tick it was computed at). The wrapped reference is a private copy, so the samples never go
+/// stale. Not for concurrent use by several threads (one per run, as fly_scenario does).
+template <typename S> class MemoizedScenarioReference {
+ public:
+  explicit MemoizedScenarioReference(const ScenarioReference<S>& reference) : r_(reference) { ticks_.fill(-1); }
+
+  Reference<S> operator()(std::int64_t k) const {
+    if (r_.derivatives != ReferenceDerivatives::kNumerical) return r_(k);
+    switch (r_.kind) {
+      case ProfileKind::kPaper:
+        return BackwardDifferenceReference<S, Memo<PaperProfile<S>>>(Memo<PaperProfile<S>>{&r_.paper, this},
+                                                                     r_.paper.period, r_.derivatives)(k);
+      case ProfileKind::kFigureEight:
+        return BackwardDifferenceReference<S, Memo<FigureEightProfile<S>>>(
+            Memo<FigureEightProfile<S>>{&r_.figure_eight, this}, r_.figure_eight.period, r_.derivatives)(k);
+      case ProfileKind::kHold:
+        break;
+    }
+    return r_(k);
+  }
+
+  const ScenarioReference<S>& reference() const { return r_; }
+
+ private:
+  static constexpr std::size_t kSlots = 8;  ///< > the 5 samples of one tick's differences
+
+  /// A profile seen through the sample memo (only one profile kind is ever used per object).
+  template <typename Profile> struct Memo {
+    const Profile* profile;
+    const MemoizedScenarioReference* owner;
+    Reference<S> operator()(std::int64_t k) const { return owner->sample(*profile, k); }
+    int segment(std::int64_t k) const { return profile->segment(k); }
+  };
+
+  template <typename Profile> Reference<S> sample(const Profile& profile, std::int64_t k) const {
+    const std::size_t slot = static_cast<std::size_t>(k) & (kSlots - 1);
+    if (ticks_[slot] != k) {
+      samples_[slot] = profile(k);
+      ticks_[slot] = k;
+    }
+    return samples_[slot];
+  }
+
+  ScenarioReference<S> r_;
+  mutable std::array<std::int64_t, kSlots> ticks_{};
+  mutable std::array<Reference<S>, kSlots> samples_{};
 };
 
 template <typename S> struct Scenario {
