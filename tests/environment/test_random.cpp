@@ -1,7 +1,6 @@
 // Tests of sim/random.hpp: reference values, reproducibility, streams, the normal sampler.
 #include <gtest/gtest.h>
 
-#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <cstdint>
@@ -47,7 +46,7 @@ TEST(Rng, SameSeedSameSequenceDifferentSeedsDiffer) {
 
 TEST(Rng, CopyContinuesTheSameSequence) {
   Rng a(7);
-  a.normal();  // mid-sequence
+  a.normal();  // leaves a cached deviate
   Rng b = a;
   for (int i = 0; i < 10; ++i) EXPECT_EQ(a.normal(), b.normal());
 }
@@ -183,89 +182,6 @@ TEST(Rng, NormalMomentsOverOneMillionDraws) {
   double s = 0;
   for (int i = 0; i < 10000; ++i) s += q.normal(10.0, 0.5);
   EXPECT_NEAR(s / 10000, 10.0, 0.03);
-}
-
-TEST(Rng, PortableExpMatchesStdExp) {
-  // A few ulp over the whole finite range; the edges and NaN.
-  Rng r(3);
-  for (int i = 0; i < 200000; ++i) {
-    const double x = r.uniform(-744.0, 709.0);
-    const double ref = std::exp(x);
-    ASSERT_NEAR(detail::portable_exp(x), ref, 4.0 * std::numeric_limits<double>::epsilon() * ref) << "x = " << x;
-  }
-  for (double x : {0.0, 1.0, -1.0, 0.5, -0.5, 1e-10, -1e-10, 700.0, -700.0}) {
-    const double ref = std::exp(x);
-    EXPECT_NEAR(detail::portable_exp(x), ref, 4.0 * std::numeric_limits<double>::epsilon() * ref) << "x = " << x;
-  }
-  EXPECT_EQ(detail::portable_exp(0.0), 1.0);
-  EXPECT_EQ(detail::portable_exp(-800.0), 0.0);
-  EXPECT_TRUE(std::isinf(detail::portable_exp(800.0)));
-  EXPECT_TRUE(std::isnan(detail::portable_exp(std::numeric_limits<double>::quiet_NaN())));
-}
-
-TEST(Rng, ZigguratLayersHaveEqualAreaAndCloseAtTheTop) {
-  // Independent of the recursion that built them: every layer's area from its edges, in long
-  // double with the standard library's exp and erfc, is the published v, and the base layer's
-  // area is r f(r) plus the tail integral sqrt(pi/2) erfc(r / sqrt 2).
-  const detail::ZigguratTables& z = detail::ziggurat_tables();
-  const long double r = z.kR, v = z.kV;
-  const auto f = [](long double x) { return std::exp(-0.5L * x * x); };
-  const long double base = r * f(r) + std::sqrt(std::acos(-1.0L) / 2.0L) * std::erfc(r / std::sqrt(2.0L));
-  EXPECT_NEAR(static_cast<double>(base / v), 1.0, 1e-9);
-  for (int i = 1; i < detail::ZigguratTables::kLayers; ++i) {
-    const long double area = static_cast<long double>(z.x[i]) * (f(z.x[i + 1]) - f(z.x[i]));
-    ASSERT_NEAR(static_cast<double>(area / v), 1.0, 1e-9) << "layer " << i;
-  }
-  EXPECT_EQ(z.x[detail::ZigguratTables::kLayers], 0.0);
-  for (int i = 0; i < detail::ZigguratTables::kLayers; ++i) ASSERT_GT(z.x[i], z.x[i + 1]) << i;
-}
-
-TEST(Rng, NormalCdfChiSquareAndTails) {
-  // Ten million seeded draws against the normal CDF (erfc): 200 equiprobable bins, chi-square with
-  // 199 degrees of freedom below its 0.999 quantile (267.6); the far tails, which only the
-  // ziggurat's tail algorithm reaches (|x| > r = 3.4426), at their probabilities within 4 sigma.
-  Rng r(2026);
-  const int n = 10000000, bins = 200;
-  std::vector<long> count(bins, 0);
-  long beyond_r = 0, beyond_4 = 0, positive = 0;
-  for (int i = 0; i < n; ++i) {
-    const double x = r.normal();
-    const double u = 0.5 * std::erfc(-x / std::sqrt(2.0));
-    count[static_cast<std::size_t>(std::min(bins - 1, static_cast<int>(u * bins)))]++;
-    beyond_r += std::abs(x) > 3.442619855899;
-    beyond_4 += std::abs(x) > 4.0;
-    positive += x > 0.0;
-  }
-  double chi2 = 0.0;
-  const double e = static_cast<double>(n) / bins;
-  for (long c : count) chi2 += (c - e) * (c - e) / e;
-  EXPECT_LT(chi2, 267.6);
-  const auto within = [&](long k, double p) {
-    const double mean = p * n, sd = std::sqrt(n * p * (1.0 - p));
-    return std::abs(static_cast<double>(k) - mean) < 4.0 * sd;
-  };
-  EXPECT_TRUE(within(beyond_r, std::erfc(3.442619855899 / std::sqrt(2.0)))) << beyond_r;
-  EXPECT_TRUE(within(beyond_4, std::erfc(4.0 / std::sqrt(2.0)))) << beyond_4;
-  EXPECT_TRUE(within(positive, 0.5)) << positive;
-}
-
-TEST(Rng, NormalUsesOneWordPerDeviateAlmostAlways) {
-  // The ziggurat's fast path: about 99 % of the deviates take one word (128 layers). The words
-  // used by n deviates: the position of the generator's next word in a copy's sequence.
-  Rng r(8), copy(8);
-  const int n = 100000;
-  std::vector<std::uint64_t> sequence(static_cast<std::size_t>(2 * n));
-  for (auto& w : sequence) w = copy.next_u64();
-  for (int i = 0; i < n; ++i) r.normal();
-  const std::uint64_t next = r.next_u64();
-  long used = -1;
-  for (std::size_t k = 0; k < sequence.size(); ++k)
-    if (sequence[k] == next) {
-      used = static_cast<long>(k);
-      break;
-    }
-  EXPECT_GE(used, n);
-  EXPECT_LT(used, static_cast<long>(1.03 * n));
 }
 
 }  // namespace

@@ -5,13 +5,9 @@
 // draws never shifts the numbers another part sees.
 //
 // Generator: xoshiro256** (Blackman & Vigna), state seeded through SplitMix64. Normal deviates:
-// the ziggurat method of Marsaglia and Tsang (2000) with 128 layers: one 64-bit word per deviate
-// in about 99 % of the draws (layer, sign and a 53-bit uniform from the same word), a wedge or tail
-// test otherwise. Its tables, the wedge test's exponential and the tail's logarithm are computed
-// here from IEEE-754 basic operations only (`detail::portable_log`, `detail::portable_exp`; the
-// square root is correctly rounded by IEEE-754), so a seed gives the same numbers with every
-// compiler and standard library. (Until issue 6 the sampler was Marsaglia's polar method: the
-// ziggurat gives other numbers for the same seed, with the same distribution.)
+// Marsaglia's polar method with the second value cached. The logarithm it needs is computed here
+// from IEEE-754 basic operations only (`detail::portable_log`), and the square root is correctly
+// rounded by IEEE-754, so a seed gives the same numbers with every compiler and standard library.
 // Bit-identical results across CPU architectures additionally need the compiler not to contract
 // a*b+c into fused multiply-adds (-ffp-contract=off; GCC contracts by default on AArch64).
 //
@@ -102,80 +98,6 @@ inline double portable_log(double x) noexcept {
   return de * kLn2Hi + (de * kLn2Lo + 2.0 * t * p);
 }
 
-/// e^x for finite x from basic IEEE-754 operations only (a few ulp): x = k ln 2 + r with k the
-/// nearest integer to x / ln 2 and |r| <= ln 2 / 2 (ln 2 split as in portable_log, so k ln2_hi is
-/// exact), e^r by its Taylor series to r^13 (remainder below 2^-54 e^r), then the exact scaling by
-/// 2^k. Underflows to 0 below -745 and overflows to +inf above 709.8; NaN stays NaN.
-inline double portable_exp(double x) noexcept {
-  if (!(x == x)) return x;
-  if (x > 709.78) return std::numeric_limits<double>::infinity();
-  if (x < -745.2) return 0.0;
-  constexpr double kLn2Hi = 6.93147180369123816490e-01;
-  constexpr double kLn2Lo = 1.90821492927058770002e-10;
-  constexpr double kInvLn2 = 1.44269504088896338700e+00;
-  const double kd = static_cast<double>(static_cast<long long>(x * kInvLn2 + (x < 0.0 ? -0.5 : 0.5)));
-  const double r = (x - kd * kLn2Hi) - kd * kLn2Lo;
-  double p = 1.0 / 6227020800.0;  // 1/13!
-  p = p * r + 1.0 / 479001600.0;
-  p = p * r + 1.0 / 39916800.0;
-  p = p * r + 1.0 / 3628800.0;
-  p = p * r + 1.0 / 362880.0;
-  p = p * r + 1.0 / 40320.0;
-  p = p * r + 1.0 / 5040.0;
-  p = p * r + 1.0 / 720.0;
-  p = p * r + 1.0 / 120.0;
-  p = p * r + 1.0 / 24.0;
-  p = p * r + 1.0 / 6.0;
-  p = p * r + 0.5;
-  p = p * r + 1.0;
-  p = p * r + 1.0;
-  // 2^k, split in two factors so that each stays a normal double (k in [-1075, 1024]).
-  const int k = static_cast<int>(kd);
-  const int k1 = k / 2, k2 = k - k1;
-  const auto pow2 = [](int e) {
-    const std::uint64_t bits = static_cast<std::uint64_t>(e + 1023) << 52;
-    double v = 0.0;
-    std::memcpy(&v, &bits, sizeof v);
-    return v;
-  };
-  return p * pow2(k1) * pow2(k2);
-}
-
-/// The tables of the 128-layer ziggurat for the standard normal (Marsaglia & Tsang 2000), with
-/// f(x) = e^(-x^2/2): layer 0 is the base strip [0, r] x [0, f(r)] plus the tail beyond r, and
-/// layer i >= 1 the rectangle [0, x_i] x [f(x_i), f(x_(i+1))]; every layer has the area v.
-/// x_0 = v / f(r) (the base strip's width if it were a rectangle), x_1 = r,
-/// x_(i+1) = sqrt(-2 ln(f(x_i) + v / x_i)), x_128 = 0 (f = 1). r and v are the published
-/// constants of the 128-layer table.
-struct ZigguratTables {
-  static constexpr int kLayers = 128;
-  static constexpr double kR = 3.442619855899;
-  static constexpr double kV = 9.91256303526217e-3;
-  double x[kLayers + 1];  ///< layer edges x_i (x_0 the base's pseudo-width, x_128 = 0)
-  double f[kLayers + 1];  ///< f(x_i); f(x_0) is unused
-  double ratio[kLayers];  ///< x_(i+1) / x_i: a uniform u < ratio_i lies under the curve at once
-
-  ZigguratTables() noexcept {
-    const auto density = [](double v) { return portable_exp(-0.5 * v * v); };
-    f[1] = density(kR);
-    x[0] = kV / f[1];
-    f[0] = f[1];
-    x[1] = kR;
-    for (int i = 1; i < kLayers - 1; ++i) {
-      x[i + 1] = std::sqrt(-2.0 * portable_log(f[i] + kV / x[i]));
-      f[i + 1] = density(x[i + 1]);
-    }
-    x[kLayers] = 0.0;
-    f[kLayers] = 1.0;
-    for (int i = 0; i < kLayers; ++i) ratio[i] = x[i + 1] / x[i];
-  }
-};
-
-inline const ZigguratTables& ziggurat_tables() noexcept {
-  static const ZigguratTables tables;
-  return tables;
-}
-
 }  // namespace detail
 
 /// Stream identifiers of one run: part X draws from `Rng::stream(run_seed, RngStreams::kX)`.
@@ -187,9 +109,10 @@ struct RngStreams {
   static constexpr std::uint64_t kFaults = 5;             ///< extra noise of injected faults (sim/faults.hpp)
 };
 
-/// A seeded pseudo-random generator: xoshiro256** with a ziggurat normal sampler.
+/// A seeded pseudo-random generator: xoshiro256** with a polar-method normal sampler.
 ///
-/// Copying an Rng copies its whole state: the copy produces the same sequence as the original.
+/// Copying an Rng copies its whole state (including a cached normal deviate): the copy produces
+/// the same sequence as the original.
 class Rng {
  public:
   /// The four state words are the first four SplitMix64 outputs started at `seed` (never all
@@ -235,37 +158,25 @@ class Rng {
   /// Uniform on [lo, hi).
   double uniform(double lo, double hi) noexcept { return lo + (hi - lo) * uniform(); }
 
-  /// Standard normal deviate (mean 0, variance 1), ziggurat method (detail::ZigguratTables).
-  /// One word w: layer i = bits 0-6, sign = bit 7, u = the top 53 bits times 2^-53 in [0, 1);
-  /// x = u x_i. Accepted at once when u < x_(i+1) / x_i (the point is under the curve); else
-  /// layer 0 samples the tail beyond r (Marsaglia 1964: a = -ln(u1) / r, b = -ln(u2) until
-  /// 2 b > a^2, then r + a), and a layer i >= 1 accepts x when a uniform height between f(x_i)
-  /// and f(x_(i+1)) falls below f(x); a rejected draw starts again with a new word.
+  /// Standard normal deviate (mean 0, variance 1), Marsaglia polar method: draw (a, b) uniform in
+  /// the square [-1, 1)^2 until 0 < s = a^2 + b^2 < 1; then a f and b f with
+  /// f = sqrt(-2 ln s / s) are two independent N(0, 1) deviates. The second is cached and returned
+  /// by the next call.
   double normal() noexcept {
-    const detail::ZigguratTables& z = detail::ziggurat_tables();
-    for (;;) {
-      const std::uint64_t w = next_u64();
-      const int i = static_cast<int>(w & 127u);
-      const bool negative = ((w >> 7) & 1u) != 0;
-      const double u = static_cast<double>(w >> 11) * (1.0 / 9007199254740992.0);
-      if (u < z.ratio[i]) {
-        const double x = u * z.x[i];
-        return negative ? -x : x;
-      }
-      double x = 0.0;
-      if (i == 0) {
-        double a = 0.0, b = 0.0;
-        do {
-          a = -detail::portable_log(1.0 - uniform()) / detail::ZigguratTables::kR;  // 1 - u in (0, 1]
-          b = -detail::portable_log(1.0 - uniform());
-        } while (!(2.0 * b > a * a));
-        x = detail::ZigguratTables::kR + a;
-        return negative ? -x : x;
-      }
-      x = u * z.x[i];
-      const double y = z.f[i] + uniform() * (z.f[i + 1] - z.f[i]);
-      if (y < detail::portable_exp(-0.5 * x * x)) return negative ? -x : x;
+    if (has_cached_) {
+      has_cached_ = false;
+      return cached_;
     }
+    double a = 0.0, b = 0.0, s = 0.0;
+    do {
+      a = 2.0 * uniform() - 1.0;
+      b = 2.0 * uniform() - 1.0;
+      s = a * a + b * b;
+    } while (!(s < 1.0 && s > 0.0));
+    const double f = std::sqrt(-2.0 * detail::portable_log(s) / s);
+    cached_ = b * f;
+    has_cached_ = true;
+    return a * f;
   }
 
   /// Normal deviate with the given mean and standard deviation.
@@ -273,6 +184,8 @@ class Rng {
 
  private:
   std::uint64_t s_[4];
+  double cached_ = 0.0;
+  bool has_cached_ = false;
 };
 
 }  // namespace helicontrol
