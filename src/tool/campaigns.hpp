@@ -8,8 +8,11 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <atomic>
+#include <memory>
 #include <mutex>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include <unistd.h>
@@ -143,6 +146,47 @@ inline bool load_campaign_file(const std::string& path, CampaignFile* out, JsonE
 
 // ---- running ---------------------------------------------------------------------------------
 
+/// Runs fn(i, worker) for i in [0, n) on up to `threads` threads; worker in [0, threads) names
+/// the thread, so that it can reuse its own buffers (a flight log) from item to item. Items are
+/// handed out in increasing order from a shared counter; which worker flies an item depends on
+/// timing, so fn's result must depend on i alone (it does for a campaign: run i draws everything
+/// from its own streams). Returns the number of workers used.
+template <typename Fn> int parallel_for_workers(int n, int threads, Fn&& fn) {
+  threads = std::max(1, std::min(threads, n));
+  if (threads == 1) {
+    for (int i = 0; i < n; ++i) fn(i, 0);
+    return 1;
+  }
+  std::atomic<int> next{0};
+  std::vector<std::thread> pool;
+  pool.reserve(static_cast<std::size_t>(threads));
+  for (int t = 0; t < threads; ++t)
+    pool.emplace_back([&, t] {
+      for (int i = next.fetch_add(1); i < n; i = next.fetch_add(1)) fn(i, t);
+    });
+  for (std::thread& th : pool) th.join();
+  return threads;
+}
+
+/// One flight log per worker, each on its own heap block (no two workers write the same cache
+/// line), reused from run to run: after a worker's first run its log's pages are mapped and a
+/// run allocates nothing for its log.
+class WorkerLogs {
+ public:
+  WorkerLogs(int workers, std::int64_t capacity_ticks) {
+    for (int w = 0; w < workers; ++w) logs_.push_back(std::make_unique<FlightLog<double>>(capacity_ticks));
+  }
+  /// Worker w's log, with room for at least `ticks` rows (replaced by a larger one if needed).
+  FlightLog<double>* get(int worker, std::int64_t ticks) {
+    std::unique_ptr<FlightLog<double>>& log = logs_[static_cast<std::size_t>(worker)];
+    if (log->capacity() < ticks) log = std::make_unique<FlightLog<double>>(ticks);
+    return log.get();
+  }
+
+ private:
+  std::vector<std::unique_ptr<FlightLog<double>>> logs_;
+};
+
 /// A progress bar on a terminal (stderr), nothing otherwise.
 class Progress {
  public:
@@ -205,11 +249,13 @@ inline nlohmann::json run_campaign(const CampaignFile& f, int threads, int shard
   for (int i = shard; i < f.runs; i += shard_count) indices.push_back(i);
   std::vector<nlohmann::json> records(indices.size());
   Progress progress(f.name, static_cast<int>(indices.size()));
-  parallel_for(static_cast<int>(indices.size()), threads, [&](int n) {
+  const int workers = std::max(1, std::min(threads, static_cast<int>(indices.size())));
+  WorkerLogs logs(workers, f.base.scenario.ticks());  // sampling never changes the duration
+  parallel_for_workers(static_cast<int>(indices.size()), workers, [&](int n, int worker) {
     const int i = indices[static_cast<std::size_t>(n)];
     SampledUncertainty<double> u;
     const Scenario<double> s = sample_scenario(f.base.scenario, f.distribution, f.seed, static_cast<std::uint64_t>(i), &u);
-    FlightLog<double> log(s.ticks());
+    FlightLog<double>& log = *logs.get(worker, s.ticks());
     nlohmann::json rec = {{"index", i},
                           {"seed", s.seeds.front()},
                           {"drawn",
@@ -401,7 +447,9 @@ inline nlohmann::json run_roa(const std::vector<ControllerSet>& sets, int thread
     const int cells = nx * ny * static_cast<int>(sets.size());
     std::vector<RunOutcome> outcomes(static_cast<std::size_t>(cells));
     Progress progress("roa " + grid.name, cells);
-    parallel_for(cells, threads, [&](int n) {
+    const int workers = std::max(1, std::min(threads, cells));
+    WorkerLogs logs(workers, roa_base().ticks());
+    parallel_for_workers(cells, workers, [&](int n, int worker) {
       const int c = n / (nx * ny), ij = n % (nx * ny), i = ij % nx, j = ij / nx;
       Scenario<double> s = roa_base();
       grid.apply(grid.xs[static_cast<std::size_t>(i)], grid.ys[static_cast<std::size_t>(j)], &s);
@@ -409,8 +457,7 @@ inline nlohmann::json run_roa(const std::vector<ControllerSet>& sets, int thread
       ok.settle_time_s = grid.settle_time_s;
       ok.max_position_error_m = grid.tracking_tolerance_m;
       ok.max_tilt_rad = 1.45;
-      FlightLog<double> log(s.ticks());
-      RunOutcome o = fly_one(s, sets[static_cast<std::size_t>(c)].params, ok, &log);
+      RunOutcome o = fly_one(s, sets[static_cast<std::size_t>(c)].params, ok, logs.get(worker, s.ticks()));
       o.success = o.success && o.final_position_error_m < grid.final_tolerance_m;
       outcomes[static_cast<std::size_t>(n)] = o;
       progress.tick();

@@ -49,6 +49,8 @@ template <typename S> class FlightLog {
   }
 
   const std::vector<LogRow<S>>& rows() const { return rows_; }
+  /// Rows the log holds without dropping any (reserved at construction).
+  std::int64_t capacity() const { return static_cast<std::int64_t>(rows_.capacity()); }
   std::int64_t dropped() const { return dropped_; }
   const char* controller_name() const { return controller_name_; }
 
