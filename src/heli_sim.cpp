@@ -6,11 +6,12 @@
 //   heli-sim tune [--controller NAME|all] [--scenario FILE] [--budget N] [--threads N] --out DIR
 //                 [--write-header FILE]
 //   heli-sim scenario --name paper-benchmark|tuning      (prints the built-in scenario as JSON)
-//   heli-sim campaign --file FILE --out DIR [--threads N] [--shard i/n]
+//   heli-sim campaign --file FILE --out DIR [--threads N] [--shard i/n] [--runs N]
 //   heli-sim merge --out DIR PART.json...                 (merges the shards of one campaign)
 //   heli-sim roa --out DIR [--threads N] [--no-plots]
 //
 // Exit codes: 0 success, 1 a run diverged (run) or a write failed, 2 bad input.
+#include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -296,14 +297,25 @@ int finish_campaign(const fs::path& out, const std::string& name, const nlohmann
   return 0;
 }
 
-int cmd_campaign(const std::string& file, const std::string& out, int threads, const std::string& shard_text) {
+int cmd_campaign(const std::string& file, const std::string& out, int threads, const std::string& shard_text,
+                 int runs_override) {
   CampaignFile f;
   JsonErrors errors;
   if (!load_campaign_file(file, &f, &errors)) return fail("campaign " + file + " refused:\n" + errors.text());
+  if (runs_override > 0) f.runs = runs_override;
   int shard = 0, count = 1;
   if (!shard_text.empty() && !parse_shard(shard_text, &shard, &count))
     return fail("--shard: \"" + shard_text + "\" is not i/n with 0 <= i < n");
+  const auto start = std::chrono::steady_clock::now();
   const nlohmann::json runs = run_campaign(f, threads, shard, count);
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  const double flights = static_cast<double>(runs.size() * f.controllers.size());
+  // Timing goes to the terminal only: the files stay identical whatever the thread count.
+  std::printf("campaign %s: %.0f flights of %.1f s (%zu runs x %zu controller sets) in %.2f s wall on %d threads: "
+              "%.1f flights/s, %.0fx real time\n",
+              f.name.c_str(), flights, f.base.scenario.duration_s, runs.size(), f.controllers.size(), wall,
+              std::max(1, std::min(threads, static_cast<int>(runs.size()))), flights / wall,
+              flights * f.base.scenario.duration_s / wall);
   const nlohmann::json header = {{"name", f.name},
                                  {"description", f.description},
                                  {"file", file},
@@ -443,6 +455,8 @@ int main(int argc, char** argv) {
   campaign->add_option("--out", campaign_out, "output directory")->required();
   campaign->add_option("--threads", threads, "worker threads")->check(CLI::Range(1, 64));
   campaign->add_option("--shard", shard, "run only runs i, i+n, i+2n, ... (i/n), for a batch scheduler");
+  int campaign_runs = 0;
+  campaign->add_option("--runs", campaign_runs, "override the file's number of runs")->check(CLI::Range(1, 100000));
 
   std::vector<std::string> parts;
   std::string merge_out;
@@ -457,7 +471,7 @@ int main(int argc, char** argv) {
   roa->add_flag("--no-plots", no_plots, "skip the heat maps");
 
   CLI11_PARSE(app, argc, argv);
-  if (*campaign) return cmd_campaign(campaign_file, campaign_out, threads, shard);
+  if (*campaign) return cmd_campaign(campaign_file, campaign_out, threads, shard, campaign_runs);
   if (*merge) return cmd_merge(parts, merge_out);
   if (*roa) return cmd_roa(roa_out, threads, !no_plots);
   if (*scen) return cmd_scenario(name);
