@@ -20,6 +20,7 @@
 
 #include "helicontrol/core/config_error.hpp"
 #include "helicontrol/core/math.hpp"
+#include "helicontrol/core/trig.hpp"
 #include "helicontrol/model/control_model.hpp"
 #include "helicontrol/model/kinematics.hpp"
 #include "helicontrol/model/rotor.hpp"
@@ -84,19 +85,12 @@ template <typename S> struct PlantParameters {
   }
 };
 
-/// Sine and cosine of one angle, as the plant needs them.
-template <typename S> struct PlantSinCos {
-  S s, c;
-};
-
 namespace detail {
 /// The single place where the truth plant evaluates trigonometric functions (every angle of a
-/// derivative goes through here once).
-template <typename S> inline PlantSinCos<S> plant_sincos(S x) noexcept {
-  using std::cos;
-  using std::sin;
-  return PlantSinCos<S>{sin(x), cos(x)};
-}
+/// derivative goes through here once): core/trig.hpp's full-range sincos, which takes its
+/// polynomial path without reduction for |x| <= pi/4 (the flapping angles and, near hover, the
+/// attitude) and is accurate to 2 ulps everywhere (the plant is the truth: any angle is valid).
+template <typename S> inline SinCos<S> plant_sincos(S x) noexcept { return helicontrol::sincos(x); }
 }  // namespace detail
 
 /// The truth plant: constant parameters; the state lives outside (one plant serves many runs).
@@ -169,8 +163,8 @@ template <typename S> class Plant {
 
   /// Body rates omega = W(eta) eta_dot of a state (what a gyro measures).
   static Vec3<S> body_rate(const State& x) {
-    const PlantSinCos<S> ph = detail::plant_sincos(x(PlantIndex::kEuler));
-    const PlantSinCos<S> th = detail::plant_sincos(x(PlantIndex::kEuler + 1));
+    const SinCos<S> ph = detail::plant_sincos(x(PlantIndex::kEuler));
+    const SinCos<S> th = detail::plant_sincos(x(PlantIndex::kEuler + 1));
     const S dphi = x(PlantIndex::kEulerRate), dth = x(PlantIndex::kEulerRate + 1),
             dpsi = x(PlantIndex::kEulerRate + 2);
     // omega = W(eta) eta_dot, W of model/kinematics.hpp (METHOD §2.1).
@@ -227,11 +221,11 @@ template <typename S> class Plant {
     const S T_m = x[PlantIndex::kActuator], T_t = x[PlantIndex::kActuator + 1];
     const S a1s = x[PlantIndex::kActuator + 2], b1s = x[PlantIndex::kActuator + 3];
 
-    const PlantSinCos<S> ph = detail::plant_sincos(x[PlantIndex::kEuler]);
-    const PlantSinCos<S> th = detail::plant_sincos(x[PlantIndex::kEuler + 1]);
-    const PlantSinCos<S> ps = detail::plant_sincos(x[PlantIndex::kEuler + 2]);
-    const PlantSinCos<S> fa = detail::plant_sincos(a1s);
-    const PlantSinCos<S> fb = detail::plant_sincos(b1s);
+    const SinCos<S> ph = detail::plant_sincos(x[PlantIndex::kEuler]);
+    const SinCos<S> th = detail::plant_sincos(x[PlantIndex::kEuler + 1]);
+    const SinCos<S> ps = detail::plant_sincos(x[PlantIndex::kEuler + 2]);
+    const SinCos<S> fa = detail::plant_sincos(a1s);
+    const SinCos<S> fb = detail::plant_sincos(b1s);
 
     // Body force f_b = [X_M, Y_M + Y_T, Z_M] = T_m [-sin a1s, sin b1s, -cos a1s cos b1s] + [0, -T_t, 0]
     // (METHOD §2.1, §3; model/rotor.hpp main_rotor_force).
