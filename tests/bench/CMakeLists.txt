@@ -16,7 +16,7 @@ if(NOT benchmark_FOUND)
   return()
 endif()
 
-add_executable(helicontrol_bench helicontrol_bench.cpp)
+add_executable(helicontrol_bench helicontrol_bench.cpp sim_bench.cpp)
 target_link_libraries(helicontrol_bench PRIVATE helicontrol::helicontrol helicontrol_warnings benchmark::benchmark)
 # A quick pass over every benchmark (about a second of timing), to keep the binary working.
 add_test(NAME bench.helicontrol_bench COMMAND helicontrol_bench --benchmark_min_time=0.01)

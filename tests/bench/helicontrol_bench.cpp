@@ -3,6 +3,10 @@
 //   DiEnmpc/Step/<scalar>, Enmpc/Step/<scalar>, DobCsmc/Step/<scalar>   one full control tick
 //   Model/<call>/double                                                  F_T, F_R, with and without Jacobians
 //   Plant/Rk4Step/double                                                 one RK4 step of the truth plant
+//                                                                        (generic rk4_step on Plant::derivative)
+//   Plant/Integrate/double                                               the same step as the simulator takes it
+//                                                                        (Plant::integrate, in place)
+//   Sim/<part>/double (sim_bench.cpp)                                    wind, sensors, reference of one tick
 //   Flight/<controller>/80s                                              one whole 80 s paper flight
 // Every iteration takes the next tick of a ring recorded from the controller's own closed-loop
 // flight (flight_ring.hpp). Controllers are stepped through the Controller<S> interface with an
@@ -113,6 +117,22 @@ void plant_rk4_benchmark(benchmark::State& state) {
     const RingSample<double>& s = samples[i];
     const auto f = [&](double, const PlantState<double>& x) { return plant.derivative(x, s.u, s.wind); };
     PlantState<double> next = rk4_step(f, 0.0, s.x, h);
+    benchmark::DoNotOptimize(next);
+    i = (i + 1) & (kRingSize - 1);
+  }
+}
+
+/// One RK4 step of the truth plant as the simulator takes it (Plant::integrate, one substep).
+void plant_integrate_benchmark(benchmark::State& state) {
+  const std::vector<RingSample<double>>& samples = ring<double>(ControllerKind::kDiEnmpc);
+  const SimulationConfig<double> config = uncertain_flight_config(1.0, 1, 1.0);
+  const Plant<double> plant = Plant<double>::create(config.plant).value_or_throw();
+  const double h = config.control_period / config.substeps;
+  std::size_t i = 0;
+  for (auto _ : state) {
+    const RingSample<double>& s = samples[i];
+    PlantState<double> next = s.x;
+    plant.integrate(&next, s.u, s.wind, h, 1);
     benchmark::DoNotOptimize(next);
     i = (i + 1) & (kRingSize - 1);
   }
@@ -244,6 +264,7 @@ void register_all() {
   benchmark::RegisterBenchmark("Model/RotationalDynamicsJacobian/double", rotational_benchmark<true>)
       ->Unit(benchmark::kNanosecond);
   benchmark::RegisterBenchmark("Plant/Rk4Step/double", plant_rk4_benchmark)->Unit(benchmark::kNanosecond);
+  benchmark::RegisterBenchmark("Plant/Integrate/double", plant_integrate_benchmark)->Unit(benchmark::kNanosecond);
   for (ControllerKind k : kinds)
     benchmark::RegisterBenchmark((std::string("Flight/") + bench_name(k) + "/80s").c_str(), flight_benchmark, k, false)
         ->Unit(benchmark::kMillisecond);
