@@ -1,0 +1,191 @@
+// core/trig.hpp: sincos_small and sincos against std::sin / std::cos over their whole ranges, in
+// double and float, with the worst error in ulps of the scalar (the figures of the file comment of
+// trig.hpp); the special values (NaN, +-Inf, -0, tiny, beyond the reduction bound).
+//
+// Oracles: std::sin / std::cos in long double (64-bit mantissa) for double, in double for float.
+// The error of a result is |result - reference| in ulps of the reference's binade at the scalar's
+// precision. Every binade of the small range is covered (log-spaced and strided bit patterns), and
+// the reduction is exercised where it is hardest: at the nearest representable numbers to every
+// multiple of pi/2 within its bound.
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <limits>
+#include <random>
+
+#include <gtest/gtest.h>
+
+#include "helicontrol/core/trig.hpp"
+
+namespace helicontrol {
+namespace {
+
+/// Ulps of S between got and the (more precise) reference ref.
+template <typename S> double ulps(S got, long double ref) {
+  constexpr int p = std::numeric_limits<S>::digits;
+  int e = 0;
+  std::frexp(std::fabs(ref), &e);  // |ref| in [2^(e-1), 2^e)
+  const long double min_ulp = std::ldexp(1.0L, std::numeric_limits<S>::min_exponent - p);
+  long double ulp = std::ldexp(1.0L, e - p);
+  if (!(ulp > min_ulp)) ulp = min_ulp;
+  return static_cast<double>(std::fabs(static_cast<long double>(got) - ref) / ulp);
+}
+
+long double ref_sin(double x) { return std::sin(static_cast<long double>(x)); }
+long double ref_cos(double x) { return std::cos(static_cast<long double>(x)); }
+long double ref_sin(float x) { return std::sin(static_cast<double>(x)); }
+long double ref_cos(float x) { return std::cos(static_cast<double>(x)); }
+
+/// Worst errors of a sincos function over a set of arguments.
+struct Worst {
+  double sin = 0, cos = 0;
+  double sin_at = 0, cos_at = 0;
+  template <typename S, typename F> void add(F&& f, S x) {
+    const SinCos<S> v = f(x);
+    const double es = ulps(v.s, ref_sin(x)), ec = ulps(v.c, ref_cos(x));
+    if (es > sin) { sin = es; sin_at = static_cast<double>(x); }
+    if (ec > cos) { cos = ec; cos_at = static_cast<double>(x); }
+    // Odd sine, even cosine, bit for bit.
+    const SinCos<S> m = f(-x);
+    ASSERT_EQ(m.s, -v.s) << x;
+    ASSERT_EQ(m.c, v.c) << x;
+  }
+};
+
+template <typename S> S from_bits(std::uint32_t b) {
+  S x;
+  std::memcpy(&x, &b, sizeof x);
+  return x;
+}
+template <typename S> std::uint32_t to_bits(S x) {
+  std::uint32_t b;
+  std::memcpy(&b, &x, sizeof b);
+  return b;
+}
+
+const auto small_d = [](double x) { return sincos_small(x); };
+const auto full_d = [](double x) { return sincos(x); };
+const auto small_f = [](float x) { return sincos_small(x); };
+const auto full_f = [](float x) { return sincos(x); };
+
+// ---- double --------------------------------------------------------------------------------------
+
+TEST(TrigDouble, SmallRangeWithinOneUlp) {
+  Worst w;
+  std::mt19937_64 rng(20261215);
+  std::uniform_real_distribution<double> u(0.0, kSmallAngleMax<double>);
+  for (int i = 0; i < 400000; ++i) w.add(small_d, u(rng));
+  for (int e = -1074; e <= 0; ++e)  // every binade down to the denormals, several mantissas each
+    for (double m : {0.5, 0.5000000000000001, 0.61803398874989, 0.70710678118654, 0.9999999999999999}) {
+      const double x = std::ldexp(m, e);
+      if (x <= kSmallAngleMax<double>) w.add(small_d, x);
+    }
+  w.add(small_d, kSmallAngleMax<double>);
+  w.add(small_d, 0.0);
+  EXPECT_LE(w.sin, 1.0) << "at " << w.sin_at;
+  EXPECT_LE(w.cos, 1.0) << "at " << w.cos_at;
+  std::printf("double sincos_small on [-pi/4, pi/4]: sin %.3f ulp (x = %.17g), cos %.3f ulp (x = %.17g)\n", w.sin,
+              w.sin_at, w.cos, w.cos_at);
+}
+
+TEST(TrigDouble, ReducedRangeWithinTwoUlps) {
+  Worst w;
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> u(0.0, 1e5);
+  for (int i = 0; i < 400000; ++i) w.add(full_d, u(rng));
+  std::uniform_real_distribution<double> v(0.0, 8.0);
+  for (int i = 0; i < 200000; ++i) w.add(full_d, v(rng));
+  // The nearest doubles to k pi/2 (and their neighbours) for every k within the bound: where the
+  // reduced argument is smallest and the reduction's error would show.
+  const long double half_pi = 1.570796326794896619231321691639751442L;
+  for (long k = 1; k <= 63661; ++k) {
+    double x = static_cast<double>(static_cast<long double>(k) * half_pi);
+    for (int d = 0; d < 2; ++d) x = std::nextafter(x, 0.0);
+    for (int d = 0; d < 5; ++d, x = std::nextafter(x, 2e5))
+      if (x <= 1e5) w.add(full_d, x);
+  }
+  w.add(full_d, 1e5);
+  EXPECT_LE(w.sin, 2.0) << "at " << w.sin_at;
+  EXPECT_LE(w.cos, 2.0) << "at " << w.cos_at;
+  std::printf("double sincos on [-1e5, 1e5]: sin %.3f ulp (x = %.17g), cos %.3f ulp (x = %.17g)\n", w.sin, w.sin_at,
+              w.cos, w.cos_at);
+}
+
+TEST(TrigDouble, SmallPathIsTheSameAsTheFullOne) {
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<double> u(-kSmallAngleMax<double>, kSmallAngleMax<double>);
+  for (int i = 0; i < 10000; ++i) {
+    const double x = u(rng);
+    EXPECT_EQ(sincos(x).s, sincos_small(x).s);
+    EXPECT_EQ(sincos(x).c, sincos_small(x).c);
+  }
+}
+
+TEST(TrigDouble, SpecialValues) {
+  const double nan = std::numeric_limits<double>::quiet_NaN(), inf = std::numeric_limits<double>::infinity();
+  for (double x : {nan, inf, -inf}) {
+    EXPECT_TRUE(std::isnan(sincos(x).s)) << x;
+    EXPECT_TRUE(std::isnan(sincos(x).c)) << x;
+  }
+  EXPECT_TRUE(std::isnan(sincos_small(nan).s));
+  EXPECT_EQ(sincos(-0.0).s, 0.0);  // +0 (documented)
+  EXPECT_EQ(sincos(-0.0).c, 1.0);
+  EXPECT_EQ(sincos(1e-300).s, 1e-300);
+  EXPECT_EQ(sincos(4.9e-324).s, 4.9e-324);
+  EXPECT_EQ(sincos(1e-300).c, 1.0);
+  for (double x : {1.0000001e5, 1e6, -3e9, 1e300, std::numeric_limits<double>::max()}) {  // beyond: the library
+    EXPECT_EQ(sincos(x).s, std::sin(x)) << x;
+    EXPECT_EQ(sincos(x).c, std::cos(x)) << x;
+  }
+}
+
+// ---- float ---------------------------------------------------------------------------------------
+
+TEST(TrigFloat, SmallRangeWithinOneUlp) {
+  Worst w;
+  // Every 251st bit pattern from +0 to pi/4 (about 4 million floats, every binade; the file
+  // comment of trig.hpp gives the figures of every float).
+  const std::uint32_t end = to_bits(kSmallAngleMax<float>);
+  for (std::uint32_t b = 0; b <= end; b += 251) w.add(small_f, from_bits<float>(b));
+  w.add(small_f, kSmallAngleMax<float>);
+  EXPECT_LE(w.sin, 1.0) << "at " << w.sin_at;
+  EXPECT_LE(w.cos, 1.0) << "at " << w.cos_at;
+  std::printf("float sincos_small on [-pi/4, pi/4]: sin %.3f ulp (x = %.9g), cos %.3f ulp (x = %.9g)\n", w.sin,
+              w.sin_at, w.cos, w.cos_at);
+}
+
+TEST(TrigFloat, ReducedRangeWithinTwoAndAHalfUlps) {
+  Worst w;
+  // Every 61st bit pattern from pi/4 to 400, then the nearest floats to every k pi/2 below 400.
+  const std::uint32_t begin = to_bits(kSmallAngleMax<float>), end = to_bits(400.0f);
+  for (std::uint32_t b = begin; b <= end; b += 61) w.add(full_f, from_bits<float>(b));
+  for (int k = 1; k <= 254; ++k) {
+    float x = static_cast<float>(k * 1.57079632679489661923);
+    for (int d = 0; d < 8; ++d) x = std::nextafter(x, 0.0f);
+    for (int d = 0; d < 17; ++d, x = std::nextafter(x, 500.0f))
+      if (x <= 400.0f) w.add(full_f, x);
+  }
+  w.add(full_f, 400.0f);
+  EXPECT_LE(w.sin, 2.5) << "at " << w.sin_at;
+  EXPECT_LE(w.cos, 2.5) << "at " << w.cos_at;
+  std::printf("float sincos on [-400, 400]: sin %.3f ulp (x = %.9g), cos %.3f ulp (x = %.9g)\n", w.sin, w.sin_at,
+              w.cos, w.cos_at);
+}
+
+TEST(TrigFloat, SpecialValues) {
+  const float nan = std::numeric_limits<float>::quiet_NaN(), inf = std::numeric_limits<float>::infinity();
+  for (float x : {nan, inf, -inf}) {
+    EXPECT_TRUE(std::isnan(sincos(x).s)) << x;
+    EXPECT_TRUE(std::isnan(sincos(x).c)) << x;
+  }
+  EXPECT_EQ(sincos(-0.0f).s, 0.0f);
+  EXPECT_EQ(sincos(1e-30f).s, 1e-30f);
+  EXPECT_EQ(sincos(1e-30f).c, 1.0f);
+  for (float x : {400.0001f, 1e4f, -3e9f, std::numeric_limits<float>::max()}) {  // beyond: the library
+    EXPECT_EQ(sincos(x).s, std::sin(x)) << x;
+    EXPECT_EQ(sincos(x).c, std::cos(x)) << x;
+  }
+}
+
+}  // namespace
+}  // namespace helicontrol
