@@ -23,15 +23,16 @@
 // double below it comes to a multiple of pi/2 still leaves the representation error of
 // c1 + c2 + c3 negligible against r.
 //
-// Accuracy, measured against std::sin / std::cos in long double (double) or double (float) by
-// tests/model/test_trig.cpp over the whole range (every binade; the nearest representable numbers
-// to every multiple of pi/2 within the bound), worst case in ulps of the scalar:
-//   double: sincos_small 0.81 (sin) / 0.97 (cos) on [-pi/4, pi/4];
-//           sincos 1.45 / 1.50 on [-1e5, 1e5]
-//   float:  sincos_small 0.72 / 0.98 on [-pi/4, pi/4] (every float of the range);
-//           sincos 2.17 / 2.10 on [-400, 400] (every float of the range)
-// The tests hold these to 1 ulp (small range), 2 ulps (double) and 2.5 ulps (float). The sine is
-// odd and the cosine even bit for bit, except that sin(-0) is +0.
+// Accuracy against std::sin / std::cos evaluated in long double (for double) or in double (for
+// float), worst case in ulps of the scalar, sine / cosine:
+//   double: sincos_small 0.82 / 0.97 on [-pi/4, pi/4];  sincos 1.48 / 1.50 on [-1e5, 1e5]
+//           (4 million random arguments of every binade, and the nearest doubles to every
+//           multiple of pi/2 within the bound, where the reduced argument is smallest)
+//   float:  sincos_small 0.75 / 0.99 on [-pi/4, pi/4];  sincos 2.34 / 2.42 on [-400, 400]
+//           (every float of the range)
+// tests/model/test_trig.cpp repeats these measurements on a subset (every binade, every
+// multiple of pi/2) and holds them to 1 ulp (small range), 2 ulps (double) and 2.5 ulps (float).
+// The sine is odd and the cosine even bit for bit, except that sin(-0) is +0.
 // Other scalar types (Eigen's AutoDiffScalar in the Jacobian tests, long double) use std::sin and
 // std::cos through argument-dependent lookup.
 //
