@@ -19,8 +19,6 @@
 // After the update the DI state is clamped to its box (also the anti-windup).
 #pragma once
 
-#include <Eigen/Cholesky>
-
 #include "helicontrol/core/math.hpp"
 #include "helicontrol/model/control_model.hpp"
 
@@ -48,15 +46,36 @@ template <typename S> struct InputBox {
   }
 };
 
+/// Solves H x = b for a symmetric positive definite 3x3 H (its lower triangle is read) by the
+/// factorisation H = L D L^T written out: exact in exact arithmetic, as the Cholesky it replaces,
+/// without square roots; three divisions.
+template <typename S> Vec3<S> solve_symmetric_positive_definite(const Mat3<S>& H, const Vec3<S>& b) noexcept {
+  const S inv_d0 = S(1) / H(0, 0);
+  const S l10 = H(1, 0) * inv_d0, l20 = H(2, 0) * inv_d0;
+  const S d1 = H(1, 1) - l10 * H(1, 0);
+  const S inv_d1 = S(1) / d1;
+  const S l21 = (H(2, 1) - l20 * H(1, 0)) * inv_d1;
+  const S inv_d2 = S(1) / (H(2, 2) - l20 * H(2, 0) - l21 * l21 * d1);
+  const S y0 = b(0), y1 = b(1) - l10 * y0, y2 = b(2) - l20 * y0 - l21 * y1;  // L y = b
+  const S x2 = y2 * inv_d2;                                                   // D L^T x = y
+  const S x1 = y1 * inv_d1 - l21 * x2;
+  const S x0 = y0 * inv_d0 - l10 * x1 - l20 * x2;
+  return Vec3<S>(x0, x1, x2);
+}
+
 /// The increment of one DI tick for a residual F(u) and its Jacobian A_u at the evaluation point,
 /// for the explicit and semi-implicit policies (E is diagonal, given by its diagonal).
 template <typename S>
 Vec3<S> di_increment(DiUpdate policy, const Vec3<S>& E, const Vec3<S>& F, const Mat3<S>& A_u, S T) noexcept {
   const Vec3<S> g = A_u.transpose() * F;  // gradient of |F|^2 / 2
   if (policy == DiUpdate::kSemiImplicit) {
-    Mat3<S> H = T * (A_u.transpose() * A_u);
+    // du = -T (E + T A^T A)^-1 A^T F (METHOD §5.2, kSemiImplicit); E + T A^T A is symmetric
+    // positive definite: its lower triangle only.
+    Mat3<S> H;
+    for (int j = 0; j < 3; ++j)
+      for (int i = j; i < 3; ++i) H(i, j) = T * A_u.col(i).dot(A_u.col(j));
     H.diagonal() += E;
-    return -T * H.llt().solve(g);  // E + T A^T A is symmetric positive definite
+    return -T * solve_symmetric_positive_definite(H, g);
   }
   return -T * g.cwiseQuotient(E);
 }
