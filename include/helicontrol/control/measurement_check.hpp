@@ -75,11 +75,13 @@ template <typename Derived, typename S> bool plausible(const Eigen::MatrixBase<D
 
 }  // namespace input_check_detail
 
-/// The outcome of check_inputs(): 0 or kMeasurementRejected with the bad groups, and the measured
-/// Euler rates W(η)⁻¹ ω (zero unless accepted).
+/// The outcome of check_inputs(): 0 or kMeasurementRejected with the bad groups, the measured
+/// Euler rates W(η)⁻¹ ω (zero unless accepted) and the sines and cosines of the measured Euler
+/// angles (those of η = 0 unless accepted), computed once for the whole tick.
 template <typename S> struct InputCheckResult {
   std::uint32_t status = 0;
   Vec3<S> euler_rate = Vec3<S>::Zero();
+  EulerTrig<S> euler_trig;
   bool accepted() const noexcept { return status == 0; }
 };
 
@@ -112,8 +114,11 @@ InputCheckResult<S> check_inputs(const HelicopterParameters<S>& model, const Inp
     if (!attitude_in_domain(model, y.euler(0), y.euler(1)) || !(abs(y.euler(1)) < model.a_theta))
       bad |= CS::kAttitudeOutOfDomain;
   }
-  if (bad == 0 && measured_euler_rates(model, y.euler, y.body_rate, &out.euler_rate) != ModelStatus::kOk)
-    bad |= CS::kAttitudeOutOfDomain;  // not reached: the checks above cover measured_euler_rates' refusals
+  if (bad == 0) {
+    out.euler_trig = EulerTrig<S>(y.euler);  // finite angles: sincos (core/trig.hpp), |phi|, |theta| < 1.5
+    if (measured_euler_rates(model, y.euler, out.euler_trig, y.body_rate, &out.euler_rate) != ModelStatus::kOk)
+      bad |= CS::kAttitudeOutOfDomain;  // not reached: the checks above cover measured_euler_rates' refusals
+  }
   out.status = bad == 0 ? 0u : (bad | CS::kMeasurementRejected);
   return out;
 }

@@ -65,8 +65,8 @@ namespace helicontrol {
 /// *euler_rate is then zero and kAttitudeOutOfDomain is returned; non-finite inputs give zero and
 /// kNonFinite.
 template <typename S>
-ModelStatus measured_euler_rates(const HelicopterParameters<S>& p, const Vec3<S>& euler, const Vec3<S>& body_rate,
-                                 Vec3<S>* euler_rate) noexcept {
+ModelStatus measured_euler_rates(const HelicopterParameters<S>& p, const Vec3<S>& euler, const EulerTrig<S>& t,
+                                 const Vec3<S>& body_rate, Vec3<S>* euler_rate) noexcept {
   using std::abs;
   if (!all_finite(euler) || !all_finite(body_rate)) {
     euler_rate->setZero();
@@ -76,8 +76,16 @@ ModelStatus measured_euler_rates(const HelicopterParameters<S>& p, const Vec3<S>
     euler_rate->setZero();
     return ModelStatus::kAttitudeOutOfDomain;
   }
-  *euler_rate = euler_rate_matrix_inverse(EulerTrig<S>(euler)) * body_rate;  // (METHOD §2.1, §5.3)
+  *euler_rate = euler_rate_matrix_inverse(t) * body_rate;  // (METHOD §2.1, §5.3)
   return ModelStatus::kOk;
+}
+
+/// As above, with t the sines and cosines of `euler` computed by the caller (the same result).
+/// Computes the trigonometry, then the overload above.
+template <typename S>
+ModelStatus measured_euler_rates(const HelicopterParameters<S>& p, const Vec3<S>& euler, const Vec3<S>& body_rate,
+                                 Vec3<S>* euler_rate) noexcept {
+  return measured_euler_rates(p, euler, EulerTrig<S>(euler), body_rate, euler_rate);
 }
 
 /// What the saturation of eq. (16) acts on (METHOD §5.3).
@@ -293,40 +301,21 @@ template <typename S> class HighGainObserver {
   ///    translational channels are updated, the rotational ones are held;
   ///  - kOk otherwise (kSingularInput of F_T is not an error here: F_T itself is valid).
   ModelStatus step(const HelicopterParameters<S>& p, const EhgoInput<S>& in) noexcept {
-    if (!all_finite(in.velocity) || !all_finite(in.euler_rate) || !all_finite(in.euler) || !all_finite(in.u_t) ||
-        !all_finite(in.u_r) || !is_finite(in.psi))
-      return ModelStatus::kNonFinite;
-
-    // Translational channels (eq. 34, first line).
-    Vec3<S> F_T;
+    if (!inputs_finite(in)) return ModelStatus::kNonFinite;
+    Vec3<S> F_T, F_R;
     translational_dynamics(p, in.psi, in.u_t, &F_T);
-    const Vec3<S> e_X = in.velocity - X_hat_;
-    const Vec3<S> X_next = X_hat_ + T_ * (F_T + sigma_chi_hat_ + k1_.template head<3>().cwiseProduct(e_X));
-    Vec3<S> sigma_chi_next = sigma_chi_hat_ + T_ * k2_.template head<3>().cwiseProduct(e_X);
-
-    // Rotational channels (eq. 34, second line), Θ̂_e = (η_meas, sat(ϑ̂)).
-    Vec3<S> F_R;
     const ModelStatus rot =
         rotational_dynamics(p, make_rotational_state(in.euler, euler_rate_s()), in.u_r, in.u_t(0), &F_R);
-    const Vec3<S> e_theta = in.euler_rate - vartheta_hat_;
-    const Vec3<S> vartheta_next =
-        vartheta_hat_ + T_ * (F_R + sigma_theta_hat_ + k1_.template tail<3>().cwiseProduct(e_theta));
-    Vec3<S> sigma_theta_next = sigma_theta_hat_ + T_ * k2_.template tail<3>().cwiseProduct(e_theta);
+    return update(in, F_T, F_R, rot);
+  }
 
-    if (gains_.saturation_policy == EhgoSaturationPolicy::kSaturateRecursion) {  // (eq. 16) option
-      sigma_chi_next = ehgo_detail::saturate(sigma_chi_next, gains_.sigma_chi_limit);
-      sigma_theta_next = ehgo_detail::saturate(sigma_theta_next, gains_.sigma_theta_limit);
-    }
-    if (!all_finite(X_next) || !all_finite(sigma_chi_next)) return ModelStatus::kNonFinite;
-    const bool rot_ok = rot == ModelStatus::kOk;
-    if (rot_ok && (!all_finite(vartheta_next) || !all_finite(sigma_theta_next))) return ModelStatus::kNonFinite;
-
-    X_hat_ = X_next;
-    sigma_chi_hat_ = sigma_chi_next;
-    if (!rot_ok) return rot;
-    vartheta_hat_ = vartheta_next;
-    sigma_theta_hat_ = sigma_theta_next;
-    return ModelStatus::kOk;
+  /// step() with the model accelerations supplied by the caller, who evaluated them with shared
+  /// trigonometry (control/di_enmpc.hpp): F_T = F_T(in.psi, in.u_t) and F_R with rot, the status of
+  /// F_R(Theta_e, in.u_r, in.u_t[0]), Theta_e = (in.euler, euler_rate_s()). The same result as
+  /// step(p, in) when they are those values; same statuses.
+  ModelStatus step(const EhgoInput<S>& in, const Vec3<S>& F_T, const Vec3<S>& F_R, ModelStatus rot) noexcept {
+    if (!inputs_finite(in)) return ModelStatus::kNonFinite;
+    return update(in, F_T, F_R, rot);
   }
 
   /// Positional form of step(); same semantics.
@@ -365,6 +354,40 @@ template <typename S> class HighGainObserver {
   S period() const noexcept { return T_; }
 
  private:
+  static bool inputs_finite(const EhgoInput<S>& in) noexcept {
+    return all_finite(in.velocity) && all_finite(in.euler_rate) && all_finite(in.euler) && all_finite(in.u_t) &&
+           all_finite(in.u_r) && is_finite(in.psi);
+  }
+
+  /// The update of (34) from finite inputs and the model accelerations F_T, F_R (status rot).
+  ModelStatus update(const EhgoInput<S>& in, const Vec3<S>& F_T, const Vec3<S>& F_R, ModelStatus rot) noexcept {
+    // Translational channels (eq. 34, first line).
+    const Vec3<S> e_X = in.velocity - X_hat_;
+    const Vec3<S> X_next = X_hat_ + T_ * (F_T + sigma_chi_hat_ + k1_.template head<3>().cwiseProduct(e_X));
+    Vec3<S> sigma_chi_next = sigma_chi_hat_ + T_ * k2_.template head<3>().cwiseProduct(e_X);
+
+    // Rotational channels (eq. 34, second line), Theta_e = (eta_meas, sat(vartheta_hat)).
+    const Vec3<S> e_theta = in.euler_rate - vartheta_hat_;
+    const Vec3<S> vartheta_next =
+        vartheta_hat_ + T_ * (F_R + sigma_theta_hat_ + k1_.template tail<3>().cwiseProduct(e_theta));
+    Vec3<S> sigma_theta_next = sigma_theta_hat_ + T_ * k2_.template tail<3>().cwiseProduct(e_theta);
+
+    if (gains_.saturation_policy == EhgoSaturationPolicy::kSaturateRecursion) {  // (eq. 16) option
+      sigma_chi_next = ehgo_detail::saturate(sigma_chi_next, gains_.sigma_chi_limit);
+      sigma_theta_next = ehgo_detail::saturate(sigma_theta_next, gains_.sigma_theta_limit);
+    }
+    if (!all_finite(X_next) || !all_finite(sigma_chi_next)) return ModelStatus::kNonFinite;
+    const bool rot_ok = rot == ModelStatus::kOk;
+    if (rot_ok && (!all_finite(vartheta_next) || !all_finite(sigma_theta_next))) return ModelStatus::kNonFinite;
+
+    X_hat_ = X_next;
+    sigma_chi_hat_ = sigma_chi_next;
+    if (!rot_ok) return rot;
+    vartheta_hat_ = vartheta_next;
+    sigma_theta_hat_ = sigma_theta_next;
+    return ModelStatus::kOk;
+  }
+
   HighGainObserver(const EhgoGains<S>& g, S T) : gains_(g), T_(T) {
     k1_ = g.h1 / g.eps4;                // H = diag(h_i1)/ε4 (eq. 34)
     k2_ = g.h2 / (g.eps4 * g.eps4);     // H_σ = diag(h_i2)/ε4² (eq. 34)

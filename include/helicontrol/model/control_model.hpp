@@ -62,49 +62,105 @@ template <typename S> bool attitude_in_domain(const HelicopterParameters<S>& p, 
   return abs(phi) <= p.a_phi && abs(theta) <= p.a_theta;  // false for NaN
 }
 
-/// Rotational dynamics (METHOD §2.1): eta_ddot = F_R(Theta, u_r, T_m), and on request
-/// dF_R/du_r = W^-1 J^-1 D. Outside the attitude domain or for non-finite inputs the outputs are
-/// zero and the status says why.
+/// Constants of the control model derived once from its parameters: the reciprocals that every
+/// evaluation of F_T and F_R would otherwise recompute (1/m, J = diag(Ixx, Iyy, Izz), J^-1).
+/// A controller builds one at construction; the parameter-only overloads below build one per call.
+template <typename S> struct ModelConstants {
+  HelicopterParameters<S> p;
+  S inv_m;              ///< 1/m, 1/kg
+  Vec3<S> inertia;      ///< [Ixx, Iyy, Izz], kg m^2
+  Vec3<S> inv_inertia;  ///< [1/Ixx, 1/Iyy, 1/Izz]
+
+  explicit ModelConstants(const HelicopterParameters<S>& params)
+      : p(params), inv_m(S(1) / params.m), inertia(params.Ixx, params.Iyy, params.Izz),
+        inv_inertia(inertia.cwiseInverse()) {}
+};
+
+/// The terms of F_R (METHOD §2.1) that depend on the rotational state Theta only, not on u_r or
+/// T_m: the Euler trigonometry, W^-1, omega x J omega and Wdot eta_dot, with the state's status
+/// (kOk, kNonFinite or kAttitudeOutOfDomain; the terms are then unset). Shared by every F_R
+/// evaluated at the same Theta in one tick (both the DI and the EHGO use Theta_e, METHOD §5.2).
+template <typename S> struct RotationalTerms {
+  EulerTrig<S> trig;
+  Mat3<S> W_inv = Mat3<S>::Identity();
+  Vec3<S> gyroscopic = Vec3<S>::Zero();  ///< omega x J omega, omega = W eta_dot
+  Vec3<S> wdot_rate = Vec3<S>::Zero();   ///< Wdot eta_dot
+  ModelStatus status = ModelStatus::kOk;
+};
+
+/// The state-only terms of F_R at Theta, whose Euler angles' sines and cosines are t.
 template <typename S>
-ModelStatus rotational_dynamics(const HelicopterParameters<S>& p, const RotationalState<S>& Theta,
-                                const Vec3<S>& u_r, S T_m, Vec3<S>* F_R, Mat3<S>* dFR_dur = nullptr) noexcept {
-  if (!all_finite(Theta) || !all_finite(u_r) || !is_finite(T_m)) {
+RotationalTerms<S> rotational_terms(const ModelConstants<S>& m, const RotationalState<S>& Theta,
+                                    const EulerTrig<S>& t) noexcept {
+  RotationalTerms<S> r;
+  if (!all_finite(Theta)) {
+    r.status = ModelStatus::kNonFinite;
+    return r;
+  }
+  if (!attitude_in_domain(m.p, Theta(0), Theta(2))) {
+    r.status = ModelStatus::kAttitudeOutOfDomain;
+    return r;
+  }
+  r.trig = t;
+  r.W_inv = euler_rate_matrix_inverse(t);                               // (METHOD §2.1)
+  const Vec3<S> eta_dot = euler_rates(Theta);
+  const Vec3<S> omega = euler_rate_matrix(t) * eta_dot;                 // omega = W eta_dot
+  r.gyroscopic = omega.cross(m.inertia.cwiseProduct(omega));            // omega x J omega
+  r.wdot_rate = euler_rate_matrix_dot_times_rate(t, eta_dot);           // Wdot eta_dot
+  return r;
+}
+
+/// Rotational dynamics (METHOD §2.1) from the shared state terms and the flapping trigonometry f
+/// of u_r: eta_ddot = W^-1 [J^-1 (tau_b(u_r, T_m) - omega x J omega) - Wdot eta_dot], and on
+/// request dF_R/du_r = W^-1 J^-1 D. Statuses and zero outputs as the overload below (a non-finite
+/// u_r or T_m is reported before a refused state, as there).
+template <typename S>
+ModelStatus rotational_dynamics(const ModelConstants<S>& m, const RotationalTerms<S>& terms, const Vec3<S>& u_r,
+                                const FlappingTrig<S>& f, S T_m, Vec3<S>* F_R, Mat3<S>* dFR_dur = nullptr) noexcept {
+  const ModelStatus status =
+      (!all_finite(u_r) || !is_finite(T_m)) ? ModelStatus::kNonFinite : terms.status;
+  if (status != ModelStatus::kOk) {
     if (F_R) F_R->setZero();
     if (dFR_dur) dFR_dur->setZero();
-    return ModelStatus::kNonFinite;
+    return status;
   }
-  if (!attitude_in_domain(p, Theta(0), Theta(2))) {
-    if (F_R) F_R->setZero();
-    if (dFR_dur) dFR_dur->setZero();
-    return ModelStatus::kAttitudeOutOfDomain;
-  }
-  const EulerTrig<S> t(euler_angles(Theta));
-  const Mat3<S> W_inv = euler_rate_matrix_inverse(t);
-  const Vec3<S> inertia(p.Ixx, p.Iyy, p.Izz);
   Mat3<S> D;
-  const Vec3<S> tau = body_moment(p, u_r, FlappingTrig<S>(u_r), T_m, dFR_dur ? &D : nullptr);
-  if (F_R) *F_R = euler_acceleration(t, W_inv, inertia, euler_rates(Theta), tau);
-  if (dFR_dur) *dFR_dur = W_inv * (inertia.cwiseInverse().asDiagonal() * D);
+  const Vec3<S> tau = body_moment(m.p, u_r, f, T_m, dFR_dur ? &D : nullptr);
+  // eta_ddot = W^-1 [J^-1 (tau_b - omega x J omega) - Wdot eta_dot] (METHOD §2.1)
+  if (F_R) *F_R = terms.W_inv * ((tau - terms.gyroscopic).cwiseProduct(m.inv_inertia) - terms.wdot_rate);
+  if (dFR_dur) *dFR_dur = terms.W_inv * (m.inv_inertia.asDiagonal() * D);  // W^-1 J^-1 D (METHOD §2.1)
   return ModelStatus::kOk;
 }
 
-/// Translational dynamics (METHOD §2.2): F_T = g e3 - (T_m/m) R(phi_d, theta_d, psi) e3, and on
-/// request dF_T/du_t = [-n/m, -(T_m/m) dn/dphi_d, -(T_m/m) dn/dtheta_d].
-/// Returns kSingularInput (outputs still valid) when T_m <= 0 or |phi_d| >= pi/2, where
-/// det dF_T/du_t = -T_m^2 cos(phi_d) / m^3 vanishes or changes sign.
+/// Rotational dynamics (METHOD §2.1): eta_ddot = F_R(Theta, u_r, T_m), and on request
+/// dF_R/du_r = W^-1 J^-1 D. Outside the attitude domain or for non-finite inputs the outputs are
+/// zero and the status says why. Computes the trigonometry and the state terms, then the overload
+/// above.
 template <typename S>
-ModelStatus translational_dynamics(const HelicopterParameters<S>& p, S psi, const Vec3<S>& u_t, Vec3<S>* F_T,
-                                   Mat3<S>* dFT_dut = nullptr) noexcept {
-  if (!is_finite(psi) || !all_finite(u_t)) {
+ModelStatus rotational_dynamics(const HelicopterParameters<S>& p, const RotationalState<S>& Theta,
+                                const Vec3<S>& u_r, S T_m, Vec3<S>* F_R, Mat3<S>* dFR_dur = nullptr) noexcept {
+  const ModelConstants<S> m(p);
+  return rotational_dynamics(m, rotational_terms(m, Theta, EulerTrig<S>(euler_angles(Theta))), u_r,
+                             FlappingTrig<S>(u_r), T_m, F_R, dFR_dur);
+}
+
+/// Translational dynamics (METHOD §2.2) from t, the trigonometry of (phi_d, theta_d, psi):
+/// F_T = g e3 - (T_m/m) R(phi_d, theta_d, psi) e3, and on request
+/// dF_T/du_t = [-n/m, -(T_m/m) dn/dphi_d, -(T_m/m) dn/dtheta_d]. The angles of u_t are read
+/// through t only (t must be their sincos); u_t(0) = T_m. Statuses as the overload below
+/// (a non-finite psi shows as a non-finite sine or cosine of psi in t).
+template <typename S>
+ModelStatus translational_dynamics(const ModelConstants<S>& m, const Vec3<S>& u_t, const EulerTrig<S>& t,
+                                   Vec3<S>* F_T, Mat3<S>* dFT_dut = nullptr) noexcept {
+  if (!is_finite(t.spsi) || !is_finite(t.cpsi) || !all_finite(u_t)) {
     if (F_T) F_T->setZero();
     if (dFT_dut) dFT_dut->setZero();
     return ModelStatus::kNonFinite;
   }
   const S T_m = u_t(0);
-  const EulerTrig<S> t(Vec3<S>(u_t(1), u_t(2), psi));
   const Vec3<S> n = body_z_in_ned(t);
-  const S inv_m = S(1) / p.m;
-  if (F_T) *F_T = Vec3<S>(S(0), S(0), p.g) - (T_m * inv_m) * n;
+  const S inv_m = m.inv_m;
+  if (F_T) *F_T = Vec3<S>(S(0), S(0), m.p.g) - (T_m * inv_m) * n;  // (METHOD §2.2)
   if (dFT_dut) {
     const Vec3<S> dn_dphi(-t.sphi * t.sth * t.cpsi + t.cphi * t.spsi, -t.sphi * t.sth * t.spsi - t.cphi * t.cpsi,
                           -t.sphi * t.cth);
@@ -116,6 +172,23 @@ ModelStatus translational_dynamics(const HelicopterParameters<S>& p, S psi, cons
   using std::abs;
   if (!(T_m > S(0)) || !(abs(u_t(1)) < S(kPi<double> / 2))) return ModelStatus::kSingularInput;
   return ModelStatus::kOk;
+}
+
+/// Translational dynamics (METHOD §2.2): F_T = g e3 - (T_m/m) R(phi_d, theta_d, psi) e3, and on
+/// request dF_T/du_t = [-n/m, -(T_m/m) dn/dphi_d, -(T_m/m) dn/dtheta_d].
+/// Returns kSingularInput (outputs still valid) when T_m <= 0 or |phi_d| >= pi/2, where
+/// det dF_T/du_t = -T_m^2 cos(phi_d) / m^3 vanishes or changes sign. Computes the trigonometry,
+/// then the overload above.
+template <typename S>
+ModelStatus translational_dynamics(const HelicopterParameters<S>& p, S psi, const Vec3<S>& u_t, Vec3<S>* F_T,
+                                   Mat3<S>* dFT_dut = nullptr) noexcept {
+  if (!is_finite(psi) || !all_finite(u_t)) {
+    if (F_T) F_T->setZero();
+    if (dFT_dut) dFT_dut->setZero();
+    return ModelStatus::kNonFinite;
+  }
+  return translational_dynamics(ModelConstants<S>(p), u_t, EulerTrig<S>(Vec3<S>(u_t(1), u_t(2), psi)), F_T,
+                                dFT_dut);
 }
 
 /// Exact inverse of F_T (METHOD §2.2): the u_t = [T_m, phi_d, theta_d] that produces the wanted

@@ -1,28 +1,32 @@
 // Euler-angle kinematics, ZYX convention (METHOD §1, §2.1).
 //
 // eta = [phi, theta, psi]; R(eta) = Rz(psi) Ry(theta) Rx(phi) maps body to NED; body rates
-// omega = W(eta) eta_dot. Each angle's sine and cosine is computed once (EulerTrig) and shared.
+// omega = W(eta) eta_dot. Each angle's sine and cosine is computed once (EulerTrig, with
+// core/trig.hpp) and shared.
 #pragma once
-
-#include <cmath>
 
 #include <Eigen/Geometry>
 
+#include "helicontrol/core/trig.hpp"
 #include "helicontrol/core/types.hpp"
 
 namespace helicontrol {
 
-/// Sines and cosines of the three Euler angles, computed once per evaluation.
+/// Sines and cosines of the three Euler angles, computed once per evaluation (or once per control
+/// tick and passed to every function that needs them).
 template <typename S> struct EulerTrig {
-  S sphi, cphi, sth, cth, spsi, cpsi;
+  S sphi = S(0), cphi = S(1), sth = S(0), cth = S(1), spsi = S(0), cpsi = S(1);
 
-  explicit EulerTrig(const Vec3<S>& eta) {
-    using std::cos;
-    using std::sin;
-    sphi = sin(eta(0)); cphi = cos(eta(0));
-    sth = sin(eta(1));  cth = cos(eta(1));
-    spsi = sin(eta(2)); cpsi = cos(eta(2));
-  }
+  /// The angles eta = 0.
+  EulerTrig() = default;
+  /// sincos() of each angle (core/trig.hpp: any finite angle; NaN gives NaN).
+  explicit EulerTrig(const Vec3<S>& eta)
+      : EulerTrig(helicontrol::sincos(eta(0)), helicontrol::sincos(eta(1)), helicontrol::sincos(eta(2))) {}
+  /// From sines and cosines computed elsewhere.
+  EulerTrig(const SinCos<S>& phi, const SinCos<S>& theta, const SinCos<S>& psi)
+      : sphi(phi.s), cphi(phi.c), sth(theta.s), cth(theta.c), spsi(psi.s), cpsi(psi.c) {}
+
+  SinCos<S> psi() const { return {spsi, cpsi}; }
 };
 
 /// R(eta) = Rz(psi) Ry(theta) Rx(phi), body to NED.

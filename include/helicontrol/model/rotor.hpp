@@ -9,6 +9,7 @@
 #include <cmath>
 
 #include "helicontrol/core/math.hpp"
+#include "helicontrol/core/trig.hpp"
 #include "helicontrol/model/parameters.hpp"
 
 namespace helicontrol {
@@ -16,12 +17,10 @@ namespace helicontrol {
 /// Sines and cosines of the flapping angles u_r = [T_t, a1s, b1s], computed once.
 template <typename S> struct FlappingTrig {
   S sa, ca, sb, cb;
-  explicit FlappingTrig(const Vec3<S>& u_r) {
-    using std::cos;
-    using std::sin;
-    sa = sin(u_r(1)); ca = cos(u_r(1));
-    sb = sin(u_r(2)); cb = cos(u_r(2));
-  }
+  /// sincos() of a1s and b1s (core/trig.hpp: any finite angle; NaN gives NaN).
+  explicit FlappingTrig(const Vec3<S>& u_r) : FlappingTrig(helicontrol::sincos(u_r(1)), helicontrol::sincos(u_r(2))) {}
+  /// From sines and cosines computed elsewhere (e.g. sincos_small of angles inside their box).
+  FlappingTrig(const SinCos<S>& a1s, const SinCos<S>& b1s) : sa(a1s.s), ca(a1s.c), sb(b1s.s), cb(b1s.c) {}
 };
 
 /// Main-rotor drag torque Q_M = C_QM |T_m|^1.5 + D_QM (METHOD §2.1).
