@@ -8,7 +8,8 @@
 // One tick, in order (METHOD §5.2 "One tick"; estimates are those of tick k-1):
 //   0. input check (control/measurement_check.hpp): a non-finite or implausible field group, or an
 //      attitude outside the domain, is rejected: the last command is held, no state changes, the
-//      status names the group; otherwise measured Euler rates vartheta = W(eta_meas)^-1 omega_meas
+//      status names the group; otherwise the sines and cosines of eta_meas (once per tick, shared by
+//      every model evaluation below) and the measured Euler rates vartheta = W(eta_meas)^-1 omega_meas
 //   1. v_hat, eta_dot_hat, sigma_hat_chi, sigma_hat_Theta saturated                          (16)
 //   2. F_T,r = -k_p (p - p_r) - k_v (v_hat - p_r') + p_r''                                  (7)
 //      F_chi = F_T(psi_meas, u_t) + sigma_hat_chi,s - F_T,r;  u_t <- DI update, clamped      (15)
@@ -16,9 +17,17 @@
 //   4. F_R,r with phi_d = C_t,2, theta_d = C_t,3 (and psi_r)                                 (7)
 //      F_Theta = F_R(eta_meas, eta_dot_hat, u_r, C_t,1) + sigma_hat_Theta,s - F_R,r;
 //      u_r <- DI update, clamped                                                            (15)
+//      (the state terms of F_R at Theta_e = (eta_meas, eta_dot_hat) are computed once, for the DI
+//      and the EHGO, which evaluates F_R at the same Theta_e)
 //   5. C_r <- C_r + alpha_r (sat(u_r) - C_r)                                                 (36)
 //   6. apply [C_t,1, C_r] over [kT, (k+1)T)
-//   7. EHGO step with y_k and the applied inputs C_t, C_r                                    (34)
+//   7. EHGO step with y_k and the applied inputs C_t, C_r: F_T(psi_meas, C_t) and
+//      F_R(Theta_e, C_r, C_t,1) evaluated here with the shared trigonometry                 (34)
+//
+// Trigonometry (core/trig.hpp): eta_meas through sincos (any finite angle); the angles of u_t,
+// u_r, C_t and C_r stay inside their boxes (the DI states are clamped, C is a low-pass of the
+// saturated values), so they use sincos_small when the box lies within kSmallAngleMax (pi/4),
+// decided at construction, and sincos otherwise.
 //
 // No allocation, exception or I/O in step(); every output is finite and inside the box.
 #pragma once
@@ -54,6 +63,15 @@ template <typename S> LowPassParams<S, 3> lp(const Vec3<S>& alpha) {
   LowPassParams<S, 3> l;
   l.alpha = alpha;
   return l;
+}
+/// True when both angle limits of a box [., angle, angle] lie within sincos_small's range.
+template <typename S> bool angles_small(const Vec3<S>& M) {
+  return M(1) <= kSmallAngleMax<S> && M(2) <= kSmallAngleMax<S>;
+}
+/// sin and cos of an angle inside its box: the polynomials alone when the box is small
+/// (angles_small), else the full-range sincos.
+template <typename S> SinCos<S> box_sincos(S x, bool small) noexcept {
+  return small ? sincos_small(x) : sincos(x);
 }
 }  // namespace di_enmpc_detail
 
@@ -184,7 +202,10 @@ template <typename S> class DiEnmpcController final : public Controller<S> {
     }
     rejections_.accepted();
     const Vec3<S>& rates_meas = check.euler_rate;
+    const EulerTrig<S>& eta_trig = check.euler_trig;  // sin, cos of eta_meas, once per tick
+    const SinCos<S> psi_trig = eta_trig.psi();
     std::uint32_t status = 0;
+    using di_enmpc_detail::box_sincos;
 
     // 1. Saturated estimates of tick k-1 (eq. 16).
     const Vec3<S> v_hat = observer_.velocity_s();
@@ -197,7 +218,8 @@ template <typename S> class DiEnmpcController final : public Controller<S> {
     const Vec3<S> F_T_ref = -k_p_ * (y.position - r.position) - k_v_ * (v_hat - r.velocity) + r.acceleration;
     const auto eval_t = [&](const Vec3<S>& u, Vec3<S>* F, Mat3<S>* A) {
       Vec3<S> F_T;
-      if (translational_dynamics(p_.model, psi, u, &F_T, A) == ModelStatus::kNonFinite) return false;
+      const EulerTrig<S> t(box_sincos(u(1), small_t_), box_sincos(u(2), small_t_), psi_trig);
+      if (translational_dynamics(model_, u, t, &F_T, A) == ModelStatus::kNonFinite) return false;
       *F = F_T + sigma_chi - F_T_ref;
       return true;
     };
@@ -221,10 +243,12 @@ template <typename S> class DiEnmpcController final : public Controller<S> {
                      ? -k1_r_ * e_psi - k2_r_ * (eta_dot_hat(2) - r.yaw_rate) + r.yaw_acceleration
                      : -k1_r_ * e_psi - k2_r_ * eta_dot_hat(2);
     const RotationalState<S> Theta_e = make_rotational_state(eta, eta_dot_hat);
+    const RotationalTerms<S> rot = rotational_terms(model_, Theta_e, eta_trig);  // also for step 7
     const S T_m_applied = C_t(0);
     const auto eval_r = [&](const Vec3<S>& u, Vec3<S>* F, Mat3<S>* A) {
       Vec3<S> F_R;
-      if (rotational_dynamics(p_.model, Theta_e, u, T_m_applied, &F_R, A) != ModelStatus::kOk) return false;
+      const FlappingTrig<S> f(box_sincos(u(1), small_r_), box_sincos(u(2), small_r_));
+      if (rotational_dynamics(model_, rot, u, f, T_m_applied, &F_R, A) != ModelStatus::kOk) return false;
       *F = F_R + sigma_theta - F_R_ref;
       return true;
     };
@@ -241,15 +265,23 @@ template <typename S> class DiEnmpcController final : public Controller<S> {
     out->commanded = Vec4<S>(u_t_(0), u_r_(0), u_r_(1), u_r_(2));
     out->saturated = Vec4<S>(u_t_s.value(0), u_r_s.value(0), u_r_s.value(1), u_r_s.value(2));
 
-    // 7. EHGO with the measurements and the applied inputs (eq. 34).
+    // 7. EHGO with the measurements and the applied inputs (eq. 34); its F_T and F_R with the
+    //    shared trigonometry and state terms (Theta_e of step 4).
+    const Vec3<S>& C_r = C_r_.value();
     EhgoInput<S> in;
     in.velocity = y.velocity;
     in.euler_rate = rates_meas;
     in.euler = y.euler;
-    in.u_t = C_t_.value();
-    in.u_r = C_r_.value();
+    in.u_t = C_t;
+    in.u_r = C_r;
     in.psi = psi;
-    if (observer_.step(p_.model, in) == ModelStatus::kNonFinite) status |= DiEnmpcStatus::kObserverHeld;
+    Vec3<S> F_T_obs, F_R_obs;
+    const EulerTrig<S> t_obs(box_sincos(C_t(1), small_t_), box_sincos(C_t(2), small_t_), psi_trig);
+    const FlappingTrig<S> f_obs(box_sincos(C_r(1), small_r_), box_sincos(C_r(2), small_r_));
+    translational_dynamics(model_, C_t, t_obs, &F_T_obs);
+    const ModelStatus rot_obs = rotational_dynamics(model_, rot, C_r, f_obs, C_t(0), &F_R_obs);
+    if (observer_.step(in, F_T_obs, F_R_obs, rot_obs) == ModelStatus::kNonFinite)
+      status |= DiEnmpcStatus::kObserverHeld;
 
     write_command(out, status);
     last_ = *out;
@@ -269,6 +301,7 @@ template <typename S> class DiEnmpcController final : public Controller<S> {
  private:
   DiEnmpcController(const DiEnmpcParameters<S>& p, const HighGainObserver<S>& observer)
       : p_(p),
+        model_(p.model),
         observer_(observer),
         sat_t_(SymmetricSaturation<S, 3>::create(di_enmpc_detail::sym(p.M_t)).value()),
         sat_r_(SymmetricSaturation<S, 3>::create(di_enmpc_detail::sym(p.M_r)).value()),
@@ -288,6 +321,8 @@ template <typename S> class DiEnmpcController final : public Controller<S> {
     trim_u_r_ = box_r_.clamp(hover_trim(p.model).u_r);
     u_t_ = Vec3<S>(p.model.m * p.model.g, S(0), S(0));
     u_r_ = trim_u_r_;
+    small_t_ = di_enmpc_detail::angles_small(p.M_t);
+    small_r_ = di_enmpc_detail::angles_small(p.M_r);
   }
 
   static bool on_limit(const Vec3<S>& u, const InputBox<S>& box) noexcept {
@@ -323,6 +358,7 @@ template <typename S> class DiEnmpcController final : public Controller<S> {
   }
 
   DiEnmpcParameters<S> p_;
+  ModelConstants<S> model_;  ///< p_.model with its reciprocals
   HighGainObserver<S> observer_;
   SymmetricSaturation<S, 3> sat_t_, sat_r_;
   LowPass<S, 3> C_t_, C_r_;
@@ -332,6 +368,7 @@ template <typename S> class DiEnmpcController final : public Controller<S> {
   Vec3<S> trim_u_r_ = Vec3<S>::Zero();
   Vec3<S> u_t_ = Vec3<S>::Zero(), u_r_ = Vec3<S>::Zero();
   Vec3<S> F_chi_ = Vec3<S>::Zero(), F_theta_ = Vec3<S>::Zero();
+  bool small_t_ = false, small_r_ = false;  ///< angle limits of M_t, M_r within kSmallAngleMax
   ControlCommand<S> last_;
   RejectionCounter rejections_;
 };
