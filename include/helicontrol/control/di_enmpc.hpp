@@ -28,6 +28,7 @@
 #include <cstdio>
 
 #include "helicontrol/control/controller.hpp"
+#include "helicontrol/control/di_enmpc_refinements.hpp"
 #include "helicontrol/control/dynamic_inversion.hpp"
 #include "helicontrol/control/enmpc_gains.hpp"
 #include "helicontrol/control/measurement_check.hpp"
@@ -91,6 +92,19 @@ template <typename S> struct DiEnmpcParameters {
   /// Plausibility limits of the inputs and the degraded threshold (docs/safety.md).
   InputCheckParameters<S> input_check;
 
+  // ---- Optional refinements (control/di_enmpc_refinements.hpp; docs/di_enmpc.md, "Refinements").
+  // 0 = off, as in every preset of the paper (paper, paper-fixed, tuned). -------------------------
+  /// Thrust-margin tilt limit: when > 0, phi_d and theta_d are limited to
+  /// acos(m g / (tilt_thrust_fraction M_t,1)) instead of M_t,2 and M_t,3 (modifies eq. 38's M_t):
+  /// the tilt at which that fraction of the thrust limit still carries the weight. In (m g / M_t,1, 1].
+  S tilt_thrust_fraction = S(0);
+  /// Reference governor on F_T,r (modifies eq. 7; governed_reference_acceleration): bounds on the
+  /// approach speed (k_p/k_v)|p - p_r| (m/s), the x-y norm (m/s^2) and |z| (m/s^2, < g) of F_T,r.
+  S governor_speed = S(0);
+  S max_horizontal_acceleration = S(0);
+  S max_vertical_acceleration = S(0);
+  // ---- end of the optional refinements -----------------------------------------------------------
+
   /// eqs. (37)-(38) exactly, with the paper's explicit-Euler DI (unstable at 250 Hz: METHOD §5.2).
   static DiEnmpcParameters paper() {
     DiEnmpcParameters p;
@@ -109,6 +123,21 @@ template <typename S> struct DiEnmpcParameters {
   Vec3<S> E2() const { return eps2_from_z_xy(eps2_z, eps2_xy); }
   Vec3<S> E3() const { return Vec3<S>::Constant(eps3); }
   S T_min() const { return T_min_fraction * model.m * model.g; }
+  /// The limits of u_t in force: M_t, or with the thrust-margin tilt limit (refinement) its
+  /// tilt rows replaced by acos(m g / (tilt_thrust_fraction M_t,1)).
+  Vec3<S> M_t_effective() const {
+    if (!(tilt_thrust_fraction > S(0))) return M_t;
+    const S tilt = tilt_limit_from_thrust(model.m * model.g, M_t(0), tilt_thrust_fraction);
+    return Vec3<S>(M_t(0), tilt, tilt);
+  }
+  /// The governor's bounds (refinement); all zero (off) by default.
+  AccelerationBounds<S> acceleration_bounds() const {
+    AccelerationBounds<S> b;
+    b.speed = governor_speed;
+    b.horizontal = max_horizontal_acceleration;
+    b.vertical = max_vertical_acceleration;
+    return b;
+  }
 
   TimeScaleParams<S> time_scales() const {
     TimeScaleParams<S> ts;
@@ -194,7 +223,11 @@ template <typename S> class DiEnmpcController final : public Controller<S> {
     const S psi = y.euler(2);
 
     // 2. Translational ENMPC reference (eqs. 6-7) and DI (eqs. 11, 15).
-    const Vec3<S> F_T_ref = -k_p_ * (y.position - r.position) - k_v_ * (v_hat - r.velocity) + r.acceleration;
+    // Refinement (off by default): the reference governor bounds F_T,r (governed_reference_acceleration).
+    const Vec3<S> F_T_ref =
+        governor_on_ ? governed_reference_acceleration<S>(y.position - r.position, v_hat - r.velocity, r.acceleration,
+                                                          k_p_, k_v_, bounds_)
+                     : Vec3<S>(-k_p_ * (y.position - r.position) - k_v_ * (v_hat - r.velocity) + r.acceleration);
     const auto eval_t = [&](const Vec3<S>& u, Vec3<S>* F, Mat3<S>* A) {
       Vec3<S> F_T;
       if (translational_dynamics(p_.model, psi, u, &F_T, A) == ModelStatus::kNonFinite) return false;
@@ -270,7 +303,7 @@ template <typename S> class DiEnmpcController final : public Controller<S> {
   DiEnmpcController(const DiEnmpcParameters<S>& p, const HighGainObserver<S>& observer)
       : p_(p),
         observer_(observer),
-        sat_t_(SymmetricSaturation<S, 3>::create(di_enmpc_detail::sym(p.M_t)).value()),
+        sat_t_(SymmetricSaturation<S, 3>::create(di_enmpc_detail::sym(p.M_t_effective())).value()),
         sat_r_(SymmetricSaturation<S, 3>::create(di_enmpc_detail::sym(p.M_r)).value()),
         C_t_(LowPass<S, 3>::create(di_enmpc_detail::lp(p.alpha_t)).value()),
         C_r_(LowPass<S, 3>::create(di_enmpc_detail::lp(p.alpha_r)).value()),
@@ -283,7 +316,10 @@ template <typename S> class DiEnmpcController final : public Controller<S> {
     k2_r_ = K_r(1);
     E2_ = p.E2();
     E3_ = p.E3();
-    box_t_ = InputBox<S>{Vec3<S>(p.T_min(), -p.M_t(1), -p.M_t(2)), p.M_t};
+    const Vec3<S> M_t = p.M_t_effective();  // M_t, or the thrust-margin tilt limit (refinement)
+    box_t_ = InputBox<S>{Vec3<S>(p.T_min(), -M_t(1), -M_t(2)), M_t};
+    bounds_ = p.acceleration_bounds();
+    governor_on_ = bounds_.speed > S(0) || bounds_.horizontal > S(0) || bounds_.vertical > S(0);
     box_r_ = InputBox<S>{-p.M_r, p.M_r};
     trim_u_r_ = box_r_.clamp(hover_trim(p.model).u_r);
     u_t_ = Vec3<S>(p.model.m * p.model.g, S(0), S(0));
@@ -329,6 +365,8 @@ template <typename S> class DiEnmpcController final : public Controller<S> {
   S k_p_ = S(0), k_v_ = S(0), k1_r_ = S(0), k2_r_ = S(0);
   Vec3<S> E2_, E3_;
   InputBox<S> box_t_, box_r_;
+  AccelerationBounds<S> bounds_;  ///< reference governor (refinement; off when all zero)
+  bool governor_on_ = false;
   Vec3<S> trim_u_r_ = Vec3<S>::Zero();
   Vec3<S> u_t_ = Vec3<S>::Zero(), u_r_ = Vec3<S>::Zero();
   Vec3<S> F_chi_ = Vec3<S>::Zero(), F_theta_ = Vec3<S>::Zero();
@@ -365,6 +403,19 @@ template <typename S> ConfigError DiEnmpcParameters<S>::validate() const {
     c.rule(M_t(0) > model.m * model.g, "di_enmpc.M_t[0]", static_cast<double>(M_t(0)), rule);
   }
   c.merge(input_check.validate("di_enmpc."));
+  // Optional refinements (docs/di_enmpc.md, "Refinements"): 0 is off.
+  c.non_negative("di_enmpc.governor_speed", governor_speed)
+      .non_negative("di_enmpc.max_horizontal_acceleration", max_horizontal_acceleration)
+      .non_negative("di_enmpc.max_vertical_acceleration", max_vertical_acceleration)
+      .non_negative("di_enmpc.tilt_thrust_fraction", tilt_thrust_fraction);
+  c.rule(!(max_vertical_acceleration >= model.g), "di_enmpc.max_vertical_acceleration",
+         static_cast<double>(max_vertical_acceleration),
+         "must be < g (0: off): a bound >= g lets the desired thrust reach zero");
+  c.rule(!(tilt_thrust_fraction > S(1)), "di_enmpc.tilt_thrust_fraction", static_cast<double>(tilt_thrust_fraction),
+         "must be <= 1 (0: off): a fraction of the thrust limit M_t[0]");
+  c.rule(!(tilt_thrust_fraction > S(0)) || tilt_thrust_fraction * M_t(0) > model.m * model.g,
+         "di_enmpc.tilt_thrust_fraction", static_cast<double>(tilt_thrust_fraction),
+         "tilt_thrust_fraction * M_t[0] must be > m g (0: off): the tilted thrust must carry the weight");
   c.merge(observer.validate_discrete(T));
   // The ENMPC error dynamics of both loops (eqs. 6, 10) sampled at T.
   if (c.result().ok()) {
