@@ -4,11 +4,11 @@
 //   heli-sim run --scenario FILE [--controller NAME] [--preset NAME] [--gains FILE] [--seed N] --out DIR
 //   heli-sim table1 --out DIR [--scenario FILE] [--threads N] [--no-plots]
 //   heli-sim tune [--controller NAME|all] [--scenario FILE] [--budget N] [--threads N] --out DIR
-//                 [--write-header FILE]
+//                 [--write-header FILE] [--plants single|corners] [--aggregate worst|mean]
 //   heli-sim scenario --name paper-benchmark|tuning      (prints the built-in scenario as JSON)
 //   heli-sim campaign --file FILE --out DIR [--threads N] [--shard i/n]
 //   heli-sim merge --out DIR PART.json...                 (merges the shards of one campaign)
-//   heli-sim roa --out DIR [--threads N] [--no-plots]
+//   heli-sim roa --out DIR [--threads N] [--no-plots] [--add CONTROLLER/PRESET]...
 //
 // Exit codes: 0 success, 1 a run diverged (run) or a write failed, 2 bad input.
 #include <cstdio>
@@ -219,7 +219,8 @@ int cmd_table1(const std::string& scenario_path, const std::string& out, int thr
 }
 
 int cmd_tune(const std::string& scenario_path, const std::string& which, int budget, int threads,
-             const std::string& out, const std::string& header, bool verbose, const std::string& command) {
+             const std::string& out, const std::string& header, bool verbose, const std::string& command,
+             const std::string& plants_mode, const std::string& aggregate) {
   ScenarioFile f;
   std::string error;
   if (!load_or_builtin(scenario_path, "tuning", &f, &error)) return fail(error);
@@ -235,10 +236,17 @@ int cmd_tune(const std::string& scenario_path, const std::string& which, int bud
   fs::create_directories(out);
   std::vector<TuneResult> results;
   nlohmann::json record = {{"scenario", scenario_to_json(f)}, {"budget", budget}, {"controllers", nlohmann::json::array()}};
+  // Multi-plant tuning (--plants corners): the tuning flight on its four corner plants, DI-ENMPC
+  // from its refined preset; otherwise the single tuning flight from paper-fixed (Table I's tuning).
+  const bool corners = plants_mode == "corners";
+  const std::vector<Scenario<double>> plants = corners ? corner_plants(f.scenario) : std::vector<Scenario<double>>{f.scenario};
+  const PlantAggregate how = aggregate == "worst" ? PlantAggregate::kWorst : PlantAggregate::kMean;
+  record["plants"] = plants_mode;
+  record["aggregate"] = aggregate;
   for (ControllerKind k : kinds) {
     ControllerParameters start;
-    preset_parameters(k, k == ControllerKind::kDiEnmpc ? "paper-fixed" : "paper", &start);
-    const TuneResult t = tune(f.scenario, start, budget, threads, verbose);
+    preset_parameters(k, k == ControllerKind::kDiEnmpc ? (corners ? "refined" : "paper-fixed") : "paper", &start);
+    const TuneResult t = tune(plants, how, start, budget, threads, verbose);
     results.push_back(t);
     std::printf("%s: objective %.5f -> %.5f in %d evaluations; %s\n", controller_name(k), t.start_objective,
                 t.best_objective, t.evaluations, knobs_to_json(t.best).dump().c_str());
@@ -253,8 +261,10 @@ int cmd_tune(const std::string& scenario_path, const std::string& which, int bud
   if (!write_json(fs::path(out) / "tune.json", record)) return fail("cannot write " + out + "/tune.json");
   std::printf("wrote %s/tune.json\n", out.c_str());
   if (!header.empty()) {
-    if (!write_tuned_header(header, results, f.name, budget, command)) return fail("cannot write " + header);
-    std::printf("wrote %s (rebuild to use the new \"tuned\" presets)\n", header.c_str());
+    const bool ok = corners ? write_robust_header(header, results, f.name, budget, aggregate, command)
+                            : write_tuned_header(header, results, f.name, budget, command);
+    if (!ok) return fail("cannot write " + header);
+    std::printf("wrote %s (rebuild to use the new \"%s\" presets)\n", header.c_str(), corners ? "robust" : "tuned");
   }
   return 0;
 }
@@ -371,8 +381,18 @@ void roa_plots(const fs::path& dir, const nlohmann::json& grids) {
   if (run_gnuplot(script)) std::printf("wrote %s/roa_*.png\n", dir.string().c_str());
 }
 
-int cmd_roa(const std::string& out, int threads, bool plots) {
-  const std::vector<ControllerSet> sets = default_controller_sets();
+int cmd_roa(const std::string& out, int threads, bool plots, const std::vector<std::string>& extra) {
+  std::vector<ControllerSet> sets = default_controller_sets();
+  // --add NAME/PRESET: further gain sets (the robustness presets) beside the default ones.
+  for (const std::string& id : extra) {
+    const std::size_t slash = id.find('/');
+    ControllerSet c{ControllerKind::kDiEnmpc, "", {}};
+    if (slash == std::string::npos || !controller_from_name(id.substr(0, slash), &c.kind) ||
+        !preset_parameters(c.kind, id.substr(slash + 1), &c.params))
+      return fail("--add: \"" + id + "\" is not CONTROLLER/PRESET of a known preset");
+    c.preset = id.substr(slash + 1);
+    sets.push_back(c);
+  }
   const nlohmann::json grids = run_roa(sets, threads);
   fs::create_directories(out);
   std::string md = "| grid | cells |";
@@ -407,7 +427,7 @@ int main(int argc, char** argv) {
   CLI::App* run = app.add_subcommand("run", "fly one scenario with one controller");
   run->add_option("--scenario", scenario, "scenario file (JSON, docs/scenarios.md)")->required();
   run->add_option("--controller", controller, "di-enmpc | enmpc | dob-csmc (default: the scenario's, else di-enmpc)");
-  run->add_option("--preset", preset, "paper | paper-fixed (di-enmpc) | tuned (default: the scenario's, else tuned)");
+  run->add_option("--preset", preset, "paper | paper-fixed (di-enmpc) | tuned | robust | refined, paper-fixed+hub|+servo|+tilt|+governor (di-enmpc) (default: the scenario's, else tuned)");
   run->add_option("--gains", gains, "JSON object of gain overrides, e.g. {\"eps_t\": 1.2}");
   run->add_option("--seed", seed, "seed (default: the scenario's first)");
   run->add_option("--out", out, "output directory")->required();
@@ -432,6 +452,13 @@ int main(int argc, char** argv) {
   tune->add_option("--out", tune_out, "output directory")->required();
   tune->add_option("--write-header", header, "regenerate the tuned-presets header (needs --controller all)");
   tune->add_flag("-v,--verbose", verbose, "print every evaluation");
+  std::string plants_mode = "single", aggregate = "mean";
+  tune->add_option("--plants", plants_mode,
+                   "single: the tuning flight's plant (the tuned presets); corners: its four corner plants, K_beta "
+                   "{0, 2} x actuator lags x {0.5, 2} (the robust presets; DI-ENMPC starts from refined)")
+      ->check(CLI::IsMember({"single", "corners"}));
+  tune->add_option("--aggregate", aggregate, "worst | mean over the plants (with --plants corners)")
+      ->check(CLI::IsMember({"worst", "mean"}));
 
   std::string name = "paper-benchmark";
   CLI::App* scen = app.add_subcommand("scenario", "print a built-in scenario as a complete JSON file");
@@ -455,15 +482,18 @@ int main(int argc, char** argv) {
   roa->add_option("--out", roa_out, "output directory")->required();
   roa->add_option("--threads", threads, "worker threads")->check(CLI::Range(1, 64));
   roa->add_flag("--no-plots", no_plots, "skip the heat maps");
+  std::vector<std::string> roa_extra;
+  roa->add_option("--add", roa_extra, "further gain sets CONTROLLER/PRESET, e.g. di-enmpc/refined");
 
   CLI11_PARSE(app, argc, argv);
   if (*campaign) return cmd_campaign(campaign_file, campaign_out, threads, shard);
   if (*merge) return cmd_merge(parts, merge_out);
-  if (*roa) return cmd_roa(roa_out, threads, !no_plots);
+  if (*roa) return cmd_roa(roa_out, threads, !no_plots, roa_extra);
   if (*scen) return cmd_scenario(name);
   if (*run) return cmd_run(scenario, controller, preset, gains, seed, out);
   if (*table1) return cmd_table1(scenario, t_out, threads, !no_plots);
   std::string command = "heli-sim tune --budget " + std::to_string(budget) + " --out " + tune_out +
-                        " --write-header " + header + (scenario.empty() ? "" : " --scenario " + scenario);
-  return cmd_tune(scenario, which, budget, threads, tune_out, header, verbose, command);
+                        " --write-header " + header + (scenario.empty() ? "" : " --scenario " + scenario) +
+                        (plants_mode == "corners" ? " --plants corners --aggregate " + aggregate : "");
+  return cmd_tune(scenario, which, budget, threads, tune_out, header, verbose, command, plants_mode, aggregate);
 }

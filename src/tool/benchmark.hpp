@@ -133,11 +133,51 @@ struct TuneResult {
   std::vector<double> history;
 };
 
-/// Tunes every knob of `start.kind` on `scenario` (log-scale Nelder–Mead, initial steps of 0.5
-/// in ln, i.e. a factor 1.65) with `budget` objective evaluations.
-inline TuneResult tune(const Scenario<double>& scenario, const ControllerParameters& start, int budget, int threads,
-                       bool verbose) {
-  const std::vector<Knob> ks = knobs(start.kind);
+/// How the objective of several tuning plants is combined (multi-plant tuning).
+enum class PlantAggregate { kWorst, kMean };
+
+/// The corner plants of the multi-plant tuning (docs/robustness.md, "Robust tuning"): the tuning
+/// scenario with its plant's hub stiffness K_beta in {0, 2} N m/rad (METHOD §3's range) and every
+/// actuator lag x {0.5, 2}, all else (mass, inertia, wind, seeds, flight) the tuning scenario's.
+/// Not the campaigns' plants or seeds.
+inline std::vector<Scenario<double>> corner_plants(const Scenario<double>& tuning) {
+  std::vector<Scenario<double>> v;
+  for (double K : {0.0, 2.0})
+    for (double lag : {0.5, 2.0}) {
+      Scenario<double> s = tuning;
+      s.perturbation.K_beta = K;
+      s.actuator_tau = tuning.actuator_tau * lag;
+      v.push_back(s);
+    }
+  return v;
+}
+
+/// The objective over several plants: each plant's tuning_objective, then the worst or the mean.
+inline double multi_plant_objective(const std::vector<Scenario<double>>& plants, const ControllerParameters& p,
+                                    int threads, PlantAggregate how) {
+  double worst = 0, sum = 0;
+  for (const Scenario<double>& s : plants) {
+    const double J = tuning_objective(fly_set(s, p, threads));
+    worst = std::max(worst, J);
+    sum += J;
+  }
+  return how == PlantAggregate::kWorst ? worst : sum / static_cast<double>(plants.size());
+}
+
+/// The knobs the tuner searches from `start`: a refinement knob only when the start has it on
+/// (a zero, "off", value is not on the log scale).
+inline std::vector<Knob> search_knobs(const ControllerParameters& start) {
+  std::vector<Knob> ks;
+  for (const Knob& k : knobs(start.kind))
+    if (!k.refinement || k.get(start) > 0) ks.push_back(k);
+  return ks;
+}
+
+/// Multi-plant tuning: the same search over `plants` (one plant: the single-flight tuning), the
+/// objective combined by `how`.
+inline TuneResult tune(const std::vector<Scenario<double>>& plants, PlantAggregate how,
+                       const ControllerParameters& start, int budget, int threads, bool verbose) {
+  const std::vector<Knob> ks = search_knobs(start);
   std::vector<double> x0, step, lo, hi;
   for (const Knob& k : ks) {
     x0.push_back(std::log(std::min(std::max(k.get(start), k.lo), k.hi)));
@@ -153,7 +193,7 @@ inline TuneResult tune(const Scenario<double>& scenario, const ControllerParamet
   int count = 0;
   const auto objective = [&](const std::vector<double>& x) {
     const ControllerParameters p = with(x);
-    const double J = validate(p).ok() ? tuning_objective(fly_set(scenario, p, threads)) : 1000.0;
+    const double J = validate(p).ok() ? multi_plant_objective(plants, p, threads, how) : 1000.0;
     ++count;
     if (verbose) {
       std::fprintf(stderr, "tune %s %3d/%d J = %.5f  ", controller_name(start.kind), count, budget, J);
@@ -175,6 +215,41 @@ inline TuneResult tune(const Scenario<double>& scenario, const ControllerParamet
   return t;
 }
 
+/// Tunes every knob of `start.kind` on `scenario` (log-scale Nelder–Mead, initial steps of 0.5
+/// in ln, i.e. a factor 1.65) with `budget` objective evaluations.
+inline TuneResult tune(const Scenario<double>& scenario, const ControllerParameters& start, int budget, int threads,
+                       bool verbose) {
+  return tune({scenario}, PlantAggregate::kMean, start, budget, threads, verbose);
+}
+
+/// The preset functions of a generated header: `<prefix>di_enmpc_parameters()` and so on, each
+/// starting from the start preset (`refined` starts DI-ENMPC from refined_di_enmpc_parameters())
+/// and setting every searched knob.
+inline void write_preset_functions(std::ostream& o, const std::vector<TuneResult>& results, const std::string& prefix,
+                                   bool refined_start) {
+  char line[256];
+  for (const TuneResult& t : results) {
+    const char* fn = t.best.kind == ControllerKind::kDiEnmpc ? "di_enmpc_parameters"
+                     : t.best.kind == ControllerKind::kEnmpc ? "enmpc_parameters"
+                                                              : "dob_csmc_parameters";
+    const std::string type = t.best.kind == ControllerKind::kDiEnmpc ? "DiEnmpcParameters"
+                             : t.best.kind == ControllerKind::kEnmpc ? "EnmpcDobParameters"
+                                                                      : "DobCsmcParameters";
+    const bool di = t.best.kind == ControllerKind::kDiEnmpc;
+    const char* base = di ? (refined_start ? "refined" : "paper_fixed") : "paper";
+    const std::string init = di && refined_start ? "refined_di_enmpc_parameters<S>()" : type + "<S>::" + base + "()";
+    std::snprintf(line, sizeof line, "\n/// %s: objective %.5f after %d evaluations (start, the %s preset: %.5f).\n",
+                  controller_name(t.best.kind), t.best_objective, t.evaluations, base, t.start_objective);
+    o << line << "template <typename S> " << type << "<S> " << prefix << fn << "() {\n  " << type << "<S> p = " << init
+      << ";\n";
+    for (const Knob& k : search_knobs(t.start)) {
+      std::snprintf(line, sizeof line, k.cpp, k.get(t.best));
+      o << "  " << line << "\n";
+    }
+    o << "  return p;\n}\n";
+  }
+}
+
 /// Writes include/helicontrol/control/tuned_presets.hpp from three tuning results.
 inline bool write_tuned_header(const std::string& path, const std::vector<TuneResult>& results,
                                const std::string& scenario_name, int budget, const std::string& command) {
@@ -189,25 +264,34 @@ inline bool write_tuned_header(const std::string& path, const std::vector<TuneRe
        "// tuning seeds of the paper's RMSe; a diverged run scores 10 + 10 x (fraction of the run missed).\n"
        "#pragma once\n\n#include \"helicontrol/control/di_enmpc.hpp\"\n#include \"helicontrol/control/dob_csmc.hpp\"\n"
        "#include \"helicontrol/control/enmpc_dob.hpp\"\n\nnamespace helicontrol {\n";
-  char line[256];
-  for (const TuneResult& t : results) {
-    const char* fn = t.best.kind == ControllerKind::kDiEnmpc ? "tuned_di_enmpc_parameters"
-                     : t.best.kind == ControllerKind::kEnmpc ? "tuned_enmpc_parameters"
-                                                              : "tuned_dob_csmc_parameters";
-    const char* type = t.best.kind == ControllerKind::kDiEnmpc ? "DiEnmpcParameters"
-                       : t.best.kind == ControllerKind::kEnmpc ? "EnmpcDobParameters"
-                                                                : "DobCsmcParameters";
-    const char* base = t.best.kind == ControllerKind::kDiEnmpc ? "paper_fixed" : "paper";
-    std::snprintf(line, sizeof line, "\n/// %s: objective %.5f after %d evaluations (start, the %s preset: %.5f).\n",
-                  controller_name(t.best.kind), t.best_objective, t.evaluations, base, t.start_objective);
-    o << line << "template <typename S> " << type << "<S> " << fn << "() {\n  " << type << "<S> p = " << type
-      << "<S>::" << base << "();\n";
-    for (const Knob& k : knobs(t.best.kind)) {
-      std::snprintf(line, sizeof line, k.cpp, k.get(t.best));
-      o << "  " << line << "\n";
-    }
-    o << "  return p;\n}\n";
-  }
+  write_preset_functions(o, results, "tuned_", false);
+  o << "\n}  // namespace helicontrol\n";
+  return static_cast<bool>(o);
+}
+
+/// Writes include/helicontrol/control/robust_presets.hpp from three multi-plant tuning results.
+inline bool write_robust_header(const std::string& path, const std::vector<TuneResult>& results,
+                                const std::string& scenario_name, int budget, const std::string& aggregate,
+                                const std::string& command) {
+  std::ofstream o(path);
+  if (!o) return false;
+  o << "// The \"robust\" presets of the three controllers. GENERATED by\n//   " << command
+    << "\n// Do not edit by hand: rerun the command (docs/robustness.md, \"Robust tuning\").\n//\n"
+    << "// Procedure: as the \"tuned\" presets (Nelder–Mead on the logarithm of every listed gain, the same\n"
+       "// budget of "
+    << budget << " objective evaluations for every controller), but on the four corner plants of the tuning\n"
+       "// scenario \""
+    << scenario_name
+    << "\" (tool/benchmark.hpp corner_plants: K_beta in {0, 2} N m/rad x actuator lags x {0.5, 2};\n"
+       "// not the campaigns' plants or seeds). Objective: the "
+    << aggregate
+    << " over the plants of the tuning objective (the mean\n// over the seeds of the paper's RMSe; a diverged run "
+       "scores 10 + 10 x the fraction of the run missed).\n"
+       "// Start presets: DI-ENMPC \"refined\" (refined_presets.hpp), the baselines \"paper\".\n"
+       "#pragma once\n\n#include \"helicontrol/control/di_enmpc.hpp\"\n#include \"helicontrol/control/dob_csmc.hpp\"\n"
+       "#include \"helicontrol/control/enmpc_dob.hpp\"\n#include \"helicontrol/control/refined_presets.hpp\"\n\n"
+       "namespace helicontrol {\n";
+  write_preset_functions(o, results, "robust_", true);
   o << "\n}  // namespace helicontrol\n";
   return static_cast<bool>(o);
 }

@@ -19,7 +19,9 @@
 #include "helicontrol/control/di_enmpc.hpp"
 #include "helicontrol/control/dob_csmc.hpp"
 #include "helicontrol/control/enmpc_dob.hpp"
+#include "helicontrol/control/robust_presets.hpp"
 #include "helicontrol/control/tuned_presets.hpp"
+#include "helicontrol/control/refined_presets.hpp"
 #include "tool/json_reader.hpp"
 
 namespace helicontrol::tool {
@@ -61,6 +63,9 @@ struct Knob {
   std::function<double(const ControllerParameters&)> get;
   std::function<void(ControllerParameters*, double)> set;
   const char* cpp;  ///< C++ assignment with one %.17g, for the generated header
+  /// A knob of an optional DI-ENMPC refinement (docs/di_enmpc.md, "Refinements"): settable in a
+  /// preset file, searched by the tuner only from a start preset that has the refinements on.
+  bool refinement = false;
 };
 
 inline std::vector<Knob> knobs(ControllerKind kind) {
@@ -89,6 +94,21 @@ inline std::vector<Knob> knobs(ControllerKind kind) {
            "p.alpha_t(0) = p.alpha_t(1) = S(%.17g);"},
           {"alpha_r", "", 0.005, 1.0, [](const P& p) { return p.di_enmpc.alpha_r(0); },
            [](P* p, double v) { p->di_enmpc.alpha_r = V3::Constant(v); }, "p.alpha_r = Vec3<S>::Constant(S(%.17g));"},
+          // Refinements (off in paper, paper-fixed, tuned): docs/di_enmpc.md, "Refinements".
+          {"K_beta_model", "N m/rad", 0.01, 2.0, [](const P& p) { return p.di_enmpc.model.K_beta; },
+           [](P* p, double v) { p->di_enmpc.model.K_beta = v; }, "p.model.K_beta = S(%.17g);", true},
+          {"tilt_thrust_fraction", "", 0.62, 1.0, [](const P& p) { return p.di_enmpc.tilt_thrust_fraction; },
+           [](P* p, double v) { p->di_enmpc.tilt_thrust_fraction = v; }, "p.tilt_thrust_fraction = S(%.17g);", true},
+          {"governor_speed", "m/s", 0.1, 10.0, [](const P& p) { return p.di_enmpc.governor_speed; },
+           [](P* p, double v) { p->di_enmpc.governor_speed = v; }, "p.governor_speed = S(%.17g);", true},
+          {"max_horizontal_acceleration", "m/s^2", 0.5, 15.0,
+           [](const P& p) { return p.di_enmpc.max_horizontal_acceleration; },
+           [](P* p, double v) { p->di_enmpc.max_horizontal_acceleration = v; },
+           "p.max_horizontal_acceleration = S(%.17g);", true},
+          {"max_vertical_acceleration", "m/s^2", 0.5, 9.5,
+           [](const P& p) { return p.di_enmpc.max_vertical_acceleration; },
+           [](P* p, double v) { p->di_enmpc.max_vertical_acceleration = v; },
+           "p.max_vertical_acceleration = S(%.17g);", true},
       };
     case ControllerKind::kEnmpc:
       return {
@@ -124,10 +144,28 @@ inline std::vector<Knob> knobs(ControllerKind kind) {
   };
 }
 
-/// The preset names a controller has.
+/// The preset names of Table I (docs/results.md): the paper's gains and the single-flight tuning.
 inline std::vector<std::string> preset_names(ControllerKind kind) {
   if (kind == ControllerKind::kDiEnmpc) return {"paper", "paper-fixed", "tuned"};
   return {"paper", "tuned"};
+}
+
+/// The presets of the robustness work (docs/robustness.md, "Refinements"), accepted wherever a
+/// preset is named but not rows of Table I: "robust" for all three (robust_presets.hpp, generated
+/// by `heli-sim tune --plants corners`); for DI-ENMPC also "refined" (paper-fixed with every
+/// refinement, refined_di_enmpc_parameters()) and the single refinements on paper-fixed
+/// ("paper-fixed+hub", "+servo", "+tilt", "+governor").
+inline std::vector<std::string> robustness_preset_names(ControllerKind kind) {
+  if (kind == ControllerKind::kDiEnmpc)
+    return {"refined", "robust", "paper-fixed+hub", "paper-fixed+servo", "paper-fixed+tilt", "paper-fixed+governor"};
+  return {"robust"};
+}
+
+/// Every preset name a controller accepts.
+inline std::vector<std::string> all_preset_names(ControllerKind kind) {
+  std::vector<std::string> v = preset_names(kind);
+  for (const std::string& n : robustness_preset_names(kind)) v.push_back(n);
+  return v;
 }
 
 /// The parameters of a named preset; false for an unknown name.
@@ -138,14 +176,22 @@ inline bool preset_parameters(ControllerKind kind, const std::string& preset, Co
     if (preset == "paper") p.di_enmpc = DiEnmpcParameters<double>::paper();
     else if (preset == "paper-fixed") p.di_enmpc = DiEnmpcParameters<double>::paper_fixed();
     else if (preset == "tuned") p.di_enmpc = tuned_di_enmpc_parameters<double>();
+    else if (preset == "refined") p.di_enmpc = refined_di_enmpc_parameters<double>();
+    else if (preset == "robust") p.di_enmpc = robust_di_enmpc_parameters<double>();
+    else if (preset == "paper-fixed+hub") p.di_enmpc = refinement_on_paper_fixed<double>(Refinement::kHubStiffness);
+    else if (preset == "paper-fixed+servo") p.di_enmpc = refinement_on_paper_fixed<double>(Refinement::kServoAwareEpsR);
+    else if (preset == "paper-fixed+tilt") p.di_enmpc = refinement_on_paper_fixed<double>(Refinement::kTiltFromThrust);
+    else if (preset == "paper-fixed+governor") p.di_enmpc = refinement_on_paper_fixed<double>(Refinement::kGovernor);
     else return false;
   } else if (kind == ControllerKind::kEnmpc) {
     if (preset == "paper") p.enmpc = EnmpcDobParameters<double>::paper();
     else if (preset == "tuned") p.enmpc = tuned_enmpc_parameters<double>();
+    else if (preset == "robust") p.enmpc = robust_enmpc_parameters<double>();
     else return false;
   } else {
     if (preset == "paper") p.dob_csmc = DobCsmcParameters<double>::paper();
     else if (preset == "tuned") p.dob_csmc = tuned_dob_csmc_parameters<double>();
+    else if (preset == "robust") p.dob_csmc = robust_dob_csmc_parameters<double>();
     else return false;
   }
   *out = p;
@@ -212,7 +258,7 @@ inline bool controller_spec_from_json(const nlohmann::json& j, const std::string
   o.string("preset", &spec->preset);
   if (!preset_parameters(spec->kind, spec->preset, &spec->parameters)) {
     std::string names;
-    for (const std::string& n : preset_names(spec->kind)) names += (names.empty() ? "" : ", ") + n;
+    for (const std::string& n : all_preset_names(spec->kind)) names += (names.empty() ? "" : ", ") + n;
     errors->add(path + ".preset", "\"" + spec->preset + "\" is not a preset of " + controller_name(spec->kind) +
                                       " (" + names + ")");
     o.accept("gains");
