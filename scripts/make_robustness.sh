@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # Regenerates the robustness results of docs/robustness.md: the four Monte-Carlo campaigns of
 # examples/campaigns/ (299 runs each, every flying gain set of the three controllers on the same
-# sampled runs) and the region-of-attraction grids, then copies the tables, records and heat maps
-# to docs/robustness/ and replaces the generated blocks of docs/robustness.md. About 10 minutes on
+# sampled runs: the paper's and tuned presets, the DI-ENMPC refinements and the robust presets)
+# and the region-of-attraction grids, then copies the tables, records and heat maps to
+# docs/robustness/ and replaces the generated blocks of docs/robustness.md. About 25 minutes on
 # 2 cores. The prose of docs/robustness.md is written by hand and must be reread after a change.
 # Usage: scripts/make_robustness.sh [build-dir]
 set -euo pipefail
@@ -18,7 +19,11 @@ for c in "${campaigns[@]}"; do
   cp "out/robustness/$c/campaign.md" "docs/robustness/$c.md"
   cp "out/robustness/$c/campaign.json" "docs/robustness/$c.json"
 done
-"$build/src/heli-sim" roa --out out/robustness/roa
+# The region-of-attraction grids fly the default gain sets plus the robustness presets
+# (docs/robustness.md, "Refinements"); the campaign files list their sets themselves.
+"$build/src/heli-sim" roa --out out/robustness/roa \
+  --add di-enmpc/refined --add di-enmpc/robust --add di-enmpc/paper-fixed+hub --add di-enmpc/paper-fixed+servo \
+  --add di-enmpc/paper-fixed+tilt --add di-enmpc/paper-fixed+governor --add enmpc/robust --add dob-csmc/robust
 cp out/robustness/roa/roa.md out/robustness/roa/roa.json out/robustness/roa/roa_*.png docs/robustness/
 # Replace the block between <!-- NAME:begin --> and <!-- NAME:end --> with docs/robustness/NAME.md.
 splice() {
