@@ -7,9 +7,12 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 build=${1:-build-san}
 bash scripts/install_deps.sh
-cmake -S . -B "$build" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DHELICONTROL_SANITIZE=ON \
+# -O1 -g1: the sanitizers' usual optimisation level, and the line tables their stack traces need
+# (full debug information only slows the compile of the template-heavy tests).
+cmake -S . -B "$build" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1 -DNDEBUG" \
+  -DHELICONTROL_SANITIZE=ON \
   -DHELICONTROL_BUILD_EXAMPLES=OFF -DHELICONTROL_BUILD_TOOLS=OFF >/dev/null
-cmake --build "$build" -j "$(nproc)"
+cmake --build "$build" -j "${JOBS:-$(nproc)}"
 export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:strict_string_checks=1
 export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
 ctest --test-dir "$build" -L unit --output-on-failure -j "$(nproc)"

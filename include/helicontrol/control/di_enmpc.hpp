@@ -357,7 +357,7 @@ template <typename S> class DiEnmpcController final : public Controller<S> {
     trim_u_r_ = box_r_.clamp(hover_trim(p.model).u_r);
     u_t_ = Vec3<S>(p.model.m * p.model.g, S(0), S(0));
     u_r_ = trim_u_r_;
-    small_t_ = di_enmpc_detail::angles_small(p.M_t);
+    small_t_ = di_enmpc_detail::angles_small(M_t);  // the limits in force (with the tilt refinement)
     small_r_ = di_enmpc_detail::angles_small(p.M_r);
   }
 
