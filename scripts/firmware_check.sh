@@ -32,7 +32,9 @@ step_allowed="sinf cosf sincosf sqrtf floorf atan2f asinf expf memcpy memset mem
 #                      small sizes of the gain computation, which use stack buffers)
 #   __cxa_guard_*      Eigen's cached cache-size query in those blocked solves
 #   _ZdlPvj            operator delete, referenced by the deleting destructors in the vtables
-init_allowed="snprintf sqrt malloc free __cxa_guard_acquire __cxa_guard_release _ZdlPvj"
+#   acosf              the thrust-margin tilt limit of DI-ENMPC, computed once at construction
+#                      (control/di_enmpc_refinements.hpp)
+init_allowed="snprintf sqrt malloc free __cxa_guard_acquire __cxa_guard_release _ZdlPvj acosf"
 
 cpu_flags=(-mcpu=cortex-m7 -mthumb -mfpu=fpv5-d16 -mfloat-abi=hard)
 # EIGEN_DONT_VECTORIZE: the M7 has no SIMD unit Eigen could use; stating it keeps Eigen from
