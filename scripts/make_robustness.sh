@@ -25,6 +25,22 @@ done
   --add di-enmpc/refined --add di-enmpc/robust --add di-enmpc/paper-fixed+hub --add di-enmpc/paper-fixed+servo \
   --add di-enmpc/paper-fixed+tilt --add di-enmpc/paper-fixed+governor --add enmpc/robust --add dob-csmc/robust
 cp out/robustness/roa/roa.md out/robustness/roa/roa.json out/robustness/roa/roa_*.png docs/robustness/
+# The summary of the four campaigns: per gain set, successes (diverged) and median RMSe.
+awk -F' *[|] *' '
+  FNR == 1 { c++ }
+  /^[|] [a-z-]+\/[a-z+-]+ [|] [0-9]+\/[0-9]+ [|]/ {
+    id = $2; if (!(id in seen)) { seen[id] = 1; order[++n] = id }
+    split($3, s, "/"); cell[id, c] = s[1] " (" $5 ") " $6
+  }
+  END {
+    print "| gain set | mc_hover_light | mc_hover_moderate | mc_hover_severe | mc_circle_light |"
+    print "|---|---|---|---|---|"
+    for (i = 1; i <= n; i++) {
+      line = "| " order[i]
+      for (k = 1; k <= 4; k++) line = line " | " ((order[i], k) in cell ? cell[order[i], k] : "-")
+      print line " |"
+    }
+  }' $(for c in "${campaigns[@]}"; do echo "docs/robustness/$c.md"; done) > docs/robustness/summary.md
 # Replace the block between <!-- NAME:begin --> and <!-- NAME:end --> with docs/robustness/NAME.md.
 splice() {
   awk -v table="docs/robustness/$1.md" -v name="$1" '
@@ -33,5 +49,5 @@ splice() {
     !skip' docs/robustness.md > docs/robustness.md.new
   mv docs/robustness.md.new docs/robustness.md
 }
-for c in "${campaigns[@]}" roa; do splice "$c"; done
+for c in "${campaigns[@]}" roa summary; do splice "$c"; done
 echo "make_robustness: docs/robustness/ and the tables of docs/robustness.md regenerated"
