@@ -26,6 +26,12 @@ std::atomic<long> g_allocations{0};
 
 long helicontrol::test::allocation_count() noexcept { return g_allocations.load(); }
 
+// GCC's -Wmismatched-new-delete does not know that these replacements pair malloc with free; once
+// it inlines a replaced operator delete (as at -O1 in the sanitizer build) it warns on every
+// delete of the file. The pairing is right by construction.
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
+#endif
 void* operator new(std::size_t n) {
   g_allocations.fetch_add(1, std::memory_order_relaxed);
   if (void* p = std::malloc(n == 0 ? 1 : n)) return p;
