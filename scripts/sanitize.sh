@@ -12,7 +12,10 @@ bash scripts/install_deps.sh
 cmake -S . -B "$build" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1 -DNDEBUG" \
   -DHELICONTROL_SANITIZE=ON \
   -DHELICONTROL_BUILD_EXAMPLES=OFF -DHELICONTROL_BUILD_TOOLS=OFF >/dev/null
-cmake --build "$build" -j "${JOBS:-$(nproc)}"
+# Only the binaries of the unit label: the benchmark regression, Google Benchmark and fuzz
+# targets are never run here, and the package test builds a separate consumer project.
+targets=(test_model test_sim test_environment test_control test_estimate test_tool test_safety test_firmware_float)
+cmake --build "$build" -j "${JOBS:-$(nproc)}" --target "${targets[@]}"
 export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:strict_string_checks=1
 export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
-ctest --test-dir "$build" -L unit --output-on-failure -j "$(nproc)"
+ctest --test-dir "$build" -L unit -LE package --output-on-failure -j "$(nproc)"
