@@ -121,6 +121,33 @@ TEST(TrigDouble, SmallPathIsTheSameAsTheFullOne) {
   }
 }
 
+/// sincos_small_pair is two sincos_small calls, bit for bit, in both scalars (the pair shares
+/// one SIMD register on x86; the lanes must not round differently).
+template <typename S> void expect_pair_is_two_calls(std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> u(-static_cast<double>(kSmallAngleMax<S>), static_cast<double>(kSmallAngleMax<S>));
+  for (int i = 0; i < 20000; ++i) {
+    const S a = static_cast<S>(u(rng)), b = i % 7 == 0 ? -a : static_cast<S>(u(rng));
+    SinCos<S> pa, pb;
+    sincos_small_pair(a, b, &pa, &pb);
+    const SinCos<S> sa = sincos_small(a), sb = sincos_small(b);
+    ASSERT_EQ(pa.s, sa.s) << a;
+    ASSERT_EQ(pa.c, sa.c) << a;
+    ASSERT_EQ(pb.s, sb.s) << b;
+    ASSERT_EQ(pb.c, sb.c) << b;
+  }
+  SinCos<S> z0, z1;
+  sincos_small_pair(S(0), -kSmallAngleMax<S>, &z0, &z1);
+  EXPECT_EQ(z0.s, S(0));
+  EXPECT_EQ(z0.c, S(1));
+  EXPECT_EQ(z1.s, sincos_small(-kSmallAngleMax<S>).s);
+}
+
+TEST(TrigPair, IsTwoSmallCallsBitForBit) {
+  expect_pair_is_two_calls<double>(11);
+  expect_pair_is_two_calls<float>(12);
+}
+
 TEST(TrigDouble, SpecialValues) {
   const double nan = std::numeric_limits<double>::quiet_NaN(), inf = std::numeric_limits<double>::infinity();
   for (double x : {nan, inf, -inf}) {

@@ -43,6 +43,8 @@
 #include <cmath>
 #include <type_traits>
 
+#include <Eigen/Core>
+
 namespace helicontrol {
 
 /// The sine s and cosine c of one angle.
@@ -66,19 +68,27 @@ template <> struct Kernel<double> {
   static constexpr double kC2 = 0x1.68c234c4c0000p-39;         // next 37 bits
   static constexpr double kC3 = 0x1.98a2e03707345p-77;         // the rest, rounded
 
+  /// The polynomial pair at x: a double, or a packet of doubles (Eigen array), element by
+  /// element with the same operations in the same order, hence the same bits.
+  template <typename T> static void poly(const T& x, T* s, T* c) noexcept {
+    const T z = x * x;
+    const T P = -0.166666666666666644753 +
+                z * (0.00833333333333080521034 +
+                     z * (-0.00019841269836543093009 +
+                          z * (0.00000275573159914352885486 +
+                               z * (-2.50511088220066100671e-8 + z * 1.59164802690480261011e-10))));
+    const T Q = 0.041666666666666665296 +
+                z * (-0.00138888888888873076083 +
+                     z * (0.0000248015872986308876164 +
+                          z * (-2.75573172022165898915e-7 +
+                               z * (2.08761318654389155511e-9 + z * -1.13816008036486635034e-11))));
+    *s = x + (x * z) * P;
+    *c = 1.0 - (0.5 * z - (z * z) * Q);
+  }
   static SinCos<double> eval(double x) noexcept {
-    const double z = x * x;
-    const double P = -0.166666666666666644753 +
-                     z * (0.00833333333333080521034 +
-                          z * (-0.00019841269836543093009 +
-                               z * (0.00000275573159914352885486 +
-                                    z * (-2.50511088220066100671e-8 + z * 1.59164802690480261011e-10))));
-    const double Q = 0.041666666666666665296 +
-                     z * (-0.00138888888888873076083 +
-                          z * (0.0000248015872986308876164 +
-                               z * (-2.75573172022165898915e-7 +
-                                    z * (2.08761318654389155511e-9 + z * -1.13816008036486635034e-11))));
-    return {x + (x * z) * P, 1.0 - (0.5 * z - (z * z) * Q)};
+    SinCos<double> v;
+    poly(x, &v.s, &v.c);
+    return v;
   }
 };
 
@@ -90,12 +100,17 @@ template <> struct Kernel<float> {
   static constexpr float kC2 = -0x1.2aeep-18f;                 // next 16 bits
   static constexpr float kC3 = -0x1.e973dcp-35f;               // the rest, rounded
 
+  template <typename T> static void poly(const T& x, T* s, T* c) noexcept {  // as Kernel<double>::poly
+    const T z = x * x;
+    const T P = -0.166666666637f + z * (0.00833333182281f + z * (-0.000198400588636f + z * 0.00000272463329086f));
+    const T Q = 0.0416666645881f + z * (-0.00138882892317f + z * 0.0000245449768702f);
+    *s = x + (x * z) * P;
+    *c = 1.0f - (0.5f * z - (z * z) * Q);
+  }
   static SinCos<float> eval(float x) noexcept {
-    const float z = x * x;
-    const float P = -0.166666666637f +
-                    z * (0.00833333182281f + z * (-0.000198400588636f + z * 0.00000272463329086f));
-    const float Q = 0.0416666645881f + z * (-0.00138882892317f + z * 0.0000245449768702f);
-    return {x + (x * z) * P, 1.0f - (0.5f * z - (z * z) * Q)};
+    SinCos<float> v;
+    poly(x, &v.s, &v.c);
+    return v;
   }
 };
 
@@ -117,6 +132,23 @@ template <typename S> SinCos<S> sincos_small(S x) noexcept {
     return trig_detail::Kernel<S>::eval(x);
   } else {
     return trig_detail::library(x);
+  }
+}
+
+/// sincos_small of two angles at once, a and b, each |.| <= kSmallAngleMax<S>: the same
+/// polynomials evaluated on a pair (two lanes of one SIMD register where the target has them),
+/// bit for bit the results of two sincos_small calls (tests/model/test_trig.cpp).
+template <typename S> void sincos_small_pair(S a, S b, SinCos<S>* sa, SinCos<S>* sb) noexcept {
+  if constexpr (trig_detail::kHasKernel<S>) {
+    using Pair = Eigen::Array<S, 2, 1>;
+    const Pair x(a, b);
+    Pair s, c;
+    trig_detail::Kernel<S>::poly(x, &s, &c);
+    *sa = {s(0), c(0)};
+    *sb = {s(1), c(1)};
+  } else {
+    *sa = trig_detail::library(a);
+    *sb = trig_detail::library(b);
   }
 }
 
