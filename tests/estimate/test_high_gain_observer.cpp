@@ -614,6 +614,75 @@ TEST(HighGainObserverDiscrete, NonFiniteInputLeavesTheStateUntouched) {
   expect_same_state(obs, twin);
 }
 
+TEST(HighGainObserverDiscrete, UpdateWithSuppliedAccelerationsIsTheStep) {
+  // update(v, vartheta, F_T, F_R, rot) is the step of (34) once F_T and F_R are given: the same
+  // state as step(p, in) when they are the model's values at the applied inputs, bit for bit.
+  const P p = P::nominal();
+  const auto trim = hover_trim(p);
+  auto a = paper_observer();
+  ASSERT_EQ(a.reset(Vec3<double>(0.1, 0.2, 0.3), Vec3<double>(0.01, 0.02, 0.03)), ModelStatus::kOk);
+  auto b = a;
+  EhgoInput<double> in;
+  in.euler = Vec3<double>(0.01, 0.02, 0.5);
+  in.u_r = trim.u_r;
+  in.psi = 0.5;
+  for (int k = 0; k < 50; ++k) {
+    in.velocity = Vec3<double>(0.2 * std::sin(0.1 * k), 0.1, -0.05 * k / 50.0);
+    in.euler_rate = Vec3<double>(0.01 * std::cos(0.2 * k), 0.05, 0.0);
+    in.u_t = Vec3<double>(trim.T_m + 0.1 * std::sin(0.3 * k), 0.01, -0.02);
+    Vec3<double> F_T, F_R;
+    translational_dynamics(p, in.psi, in.u_t, &F_T);
+    const ModelStatus rot = rotational_dynamics(p, make_rotational_state(in.euler, b.euler_rate_s()), in.u_r,
+                                                in.u_t(0), &F_R);
+    ASSERT_EQ(a.step(p, in), ModelStatus::kOk);
+    ASSERT_EQ(b.update(in.velocity, in.euler_rate, F_T, F_R, rot), ModelStatus::kOk);
+    expect_same_state(a, b);
+  }
+  // A non-finite result leaves the state untouched; a refused F_R holds only the rotational channels.
+  const auto before = b;
+  EXPECT_EQ(b.update(Vec3<double>(kNaN, 0, 0), in.euler_rate, Vec3<double>::Zero(), Vec3<double>::Zero(),
+                     ModelStatus::kOk),
+            ModelStatus::kNonFinite);
+  EXPECT_EQ(b.update(in.velocity, in.euler_rate, Vec3<double>::Zero(),
+                     Vec3<double>(0, std::numeric_limits<double>::infinity(), 0), ModelStatus::kOk),
+            ModelStatus::kNonFinite);  // a non-finite rotational channel
+  expect_same_state(b, before);
+  EXPECT_EQ(b.update(in.velocity, Vec3<double>(kNaN, 0, 0), Vec3<double>::Zero(), Vec3<double>::Zero(),
+                     ModelStatus::kAttitudeOutOfDomain),
+            ModelStatus::kAttitudeOutOfDomain);
+  EXPECT_TRUE(near_inf(b.euler_rate_hat(), before.euler_rate_hat(), 0.0));
+  EXPECT_TRUE(near_inf(b.sigma_theta_hat(), before.sigma_theta_hat(), 0.0));
+  EXPECT_FALSE(near_inf(b.velocity_hat(), before.velocity_hat(), 0.0));
+}
+
+TEST(HighGainObserverDiscrete, SaturatedOutputsFollowEveryStateChange) {
+  // The outputs of (16) are stored, not recomputed on reading: they must be sat() of the state
+  // after the constructor, reset() and every step.
+  const P p = P::nominal();
+  auto obs = paper_observer();
+  const auto& g = obs.gains();
+  const auto expect_saturated = [&](const HighGainObserver<double>& o) {
+    for (int i = 0; i < 3; ++i) {
+      EXPECT_EQ(o.velocity_s()(i), std::clamp(o.velocity_hat()(i), -g.velocity_limit(i), g.velocity_limit(i)));
+      EXPECT_EQ(o.euler_rate_s()(i),
+                std::clamp(o.euler_rate_hat()(i), -g.euler_rate_limit(i), g.euler_rate_limit(i)));
+      EXPECT_EQ(o.sigma_chi_s()(i), std::clamp(o.sigma_chi_hat()(i), -g.sigma_chi_limit(i), g.sigma_chi_limit(i)));
+      EXPECT_EQ(o.sigma_theta_s()(i),
+                std::clamp(o.sigma_theta_hat()(i), -g.sigma_theta_limit(i), g.sigma_theta_limit(i)));
+    }
+  };
+  expect_saturated(obs);
+  ASSERT_EQ(obs.reset(Vec3<double>(1e3, -2e3, 0.5), Vec3<double>(50, -60, 0.1)), ModelStatus::kOk);
+  expect_saturated(obs);
+  EXPECT_EQ(obs.velocity_s()(0), g.velocity_limit(0));  // the reset state is beyond the limits
+  for (int k = 0; k < 40; ++k) {
+    ASSERT_EQ(obs.step(p, Vec3<double>(30, 0, 0), Vec3<double>(0, 20, 0), Vec3<double>(0.1, 0, 0),
+                       Vec3<double>(p.m * p.g, 0.2, 0), Vec3<double>(0.8, 0.1, 0), 0.0),
+              ModelStatus::kOk);
+    expect_saturated(obs);
+  }
+}
+
 TEST(HighGainObserverDiscrete, AttitudeOutsideDomainHoldsOnlyTheRotationalChannels) {
   const P p = P::nominal();
   auto obs = paper_observer();

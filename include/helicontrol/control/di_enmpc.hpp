@@ -13,13 +13,13 @@
 //   1. v_hat, eta_dot_hat, sigma_hat_chi, sigma_hat_Theta saturated                          (16)
 //   2. F_T,r = -k_p (p - p_r) - k_v (v_hat - p_r') + p_r''                                  (7)
 //      F_chi = F_T(psi_meas, u_t) + sigma_hat_chi,s - F_T,r;  u_t <- DI update, clamped      (15)
-//   3. C_t <- C_t + alpha_t (sat(u_t) - C_t)                                                 (36)
+//   3. C_t <- C_t + alpha_t (sat(u_t) - C_t); sat(u_t) = u_t, the DI box lies inside M_t        (36)
 //   4. F_R,r with phi_d = C_t,2, theta_d = C_t,3 (and psi_r)                                 (7)
 //      F_Theta = F_R(eta_meas, eta_dot_hat, u_r, C_t,1) + sigma_hat_Theta,s - F_R,r;
 //      u_r <- DI update, clamped                                                            (15)
 //      (the state terms of F_R at Theta_e = (eta_meas, eta_dot_hat) are computed once, for the DI
 //      and the EHGO, which evaluates F_R at the same Theta_e)
-//   5. C_r <- C_r + alpha_r (sat(u_r) - C_r)                                                 (36)
+//   5. C_r <- C_r + alpha_r (sat(u_r) - C_r); sat(u_r) = u_r, the DI box is [-M_r, M_r]         (36)
 //   6. apply [C_t,1, C_r] over [kT, (k+1)T)
 //   7. EHGO step with y_k and the applied inputs C_t, C_r: F_T(psi_meas, C_t) and
 //      F_R(Theta_e, C_r, C_t,1) evaluated here with the shared trigonometry                 (34)
@@ -69,10 +69,16 @@ template <typename S> LowPassParams<S, 3> lp(const Vec3<S>& alpha) {
 template <typename S> bool angles_small(const Vec3<S>& M) {
   return M(1) <= kSmallAngleMax<S> && M(2) <= kSmallAngleMax<S>;
 }
-/// sin and cos of an angle inside its box: the polynomials alone when the box is small
-/// (angles_small), else the full-range sincos.
-template <typename S> SinCos<S> box_sincos(S x, bool small) noexcept {
-  return small ? sincos_small(x) : sincos(x);
+/// sin and cos of the two angles u(1), u(2) of a vector inside its box [., angle, angle]: the
+/// polynomials alone, on the pair at once, when the box is small (angles_small), else the
+/// full-range sincos of each.
+template <typename S> void box_sincos(const Vec3<S>& u, bool small, SinCos<S>* a, SinCos<S>* b) noexcept {
+  if (small) {
+    sincos_small_pair(u(1), u(2), a, b);
+  } else {
+    *a = sincos(u(1));
+    *b = sincos(u(2));
+  }
 }
 }  // namespace di_enmpc_detail
 
@@ -212,20 +218,16 @@ template <typename S> class DiEnmpcController final : public Controller<S> {
         measured_euler_rates(p_.model, y0.euler, y0.body_rate, &rates) != ModelStatus::kOk)
       rates.setZero();
     observer_.reset(v0, rates);
-    last_ = ControlCommand<S>();
-    last_.commanded = Vec4<S>(u_t_(0), u_r_(0), u_r_(1), u_r_(2));
-    last_.saturated = last_.commanded;
     F_chi_.setZero();
     F_theta_.setZero();
-    write_command(&last_, 0);
   }
 
   void step(const Measurement<S>& y, const Reference<S>& r, ControlCommand<S>* out) noexcept override {
     // 0. Input check; a rejected tick holds the last command and changes no state.
     const InputCheckResult<S> check = check_inputs(p_.model, p_.input_check, y, r);
     if (!check.accepted()) {
-      *out = last_;
-      out->status = rejections_.rejected(check.status);
+      // No state changed since the last tick, so this writes the last command again.
+      write_command(out, rejections_.rejected(check.status));
       out->rejected_ticks = rejections_.consecutive();
       return;
     }
@@ -241,7 +243,6 @@ template <typename S> class DiEnmpcController final : public Controller<S> {
     const Vec3<S> eta_dot_hat = observer_.euler_rate_s();
     const Vec3<S> sigma_chi = observer_.sigma_chi_s();
     const Vec3<S> sigma_theta = observer_.sigma_theta_s();
-    const S psi = y.euler(2);
 
     // 2. Translational ENMPC reference (eqs. 6-7) and DI (eqs. 11, 15).
     // Refinement (off by default): the reference governor bounds F_T,r (governed_reference_acceleration).
@@ -251,7 +252,9 @@ template <typename S> class DiEnmpcController final : public Controller<S> {
                      : Vec3<S>(-k_p_ * (y.position - r.position) - k_v_ * (v_hat - r.velocity) + r.acceleration);
     const auto eval_t = [&](const Vec3<S>& u, Vec3<S>* F, Mat3<S>* A) {
       Vec3<S> F_T;
-      const EulerTrig<S> t(box_sincos(u(1), small_t_), box_sincos(u(2), small_t_), psi_trig);
+      SinCos<S> phi_d, theta_d;
+      box_sincos(u, small_t_, &phi_d, &theta_d);
+      const EulerTrig<S> t(phi_d, theta_d, psi_trig);
       if (translational_dynamics(model_, u, t, &F_T, A) == ModelStatus::kNonFinite) return false;
       *F = F_T + sigma_chi - F_T_ref;
       return true;
@@ -259,11 +262,11 @@ template <typename S> class DiEnmpcController final : public Controller<S> {
     if (!di_update(p_.translational_update, p_.di_substeps, E2_, p_.T, box_t_, C_t_.value(), eval_t, &u_t_,
                    &F_chi_))
       status |= DiEnmpcStatus::kTranslationalRefused;
-    const SaturationResult<S, 3> u_t_s = sat_t_.apply(u_t_);
     if (on_limit(u_t_, box_t_)) status |= DiEnmpcStatus::kTranslationalOnLimit;
 
-    // 3. Low-pass of u_t (eq. 36).
-    C_t_.update(u_t_s.value);
+    // 3. Saturation and low-pass of u_t (eq. 36). The DI state lies in its box, inside the
+    //    saturation limits (class comment), so sat(u_t) = u_t.
+    C_t_.update(u_t_);
     const Vec3<S>& C_t = C_t_.value();
 
     // 4. Rotational ENMPC reference (eqs. 6-7; attitude references from the filtered u_t) and DI.
@@ -276,11 +279,13 @@ template <typename S> class DiEnmpcController final : public Controller<S> {
                      ? -k1_r_ * e_psi - k2_r_ * (eta_dot_hat(2) - r.yaw_rate) + r.yaw_acceleration
                      : -k1_r_ * e_psi - k2_r_ * eta_dot_hat(2);
     const RotationalState<S> Theta_e = make_rotational_state(eta, eta_dot_hat);
-    const RotationalTerms<S> rot = rotational_terms(model_, Theta_e, eta_trig);  // also for step 7
+    const RotationalTerms<S> rot = rotational_terms(model_, Theta_e, eta_trig, check.W_inv);  // also for step 7
     const S T_m_applied = C_t(0);
     const auto eval_r = [&](const Vec3<S>& u, Vec3<S>* F, Mat3<S>* A) {
       Vec3<S> F_R;
-      const FlappingTrig<S> f(box_sincos(u(1), small_r_), box_sincos(u(2), small_r_));
+      SinCos<S> a1s, b1s;
+      box_sincos(u, small_r_, &a1s, &b1s);
+      const FlappingTrig<S> f(a1s, b1s);
       if (rotational_dynamics(model_, rot, u, f, T_m_applied, &F_R, A) != ModelStatus::kOk) return false;
       *F = F_R + sigma_theta - F_R_ref;
       return true;
@@ -288,36 +293,29 @@ template <typename S> class DiEnmpcController final : public Controller<S> {
     if (!di_update(p_.rotational_update, p_.di_substeps, E3_, p_.T, box_r_, C_r_.value(), eval_r, &u_r_,
                    &F_theta_))
       status |= DiEnmpcStatus::kRotationalRefused;
-    const SaturationResult<S, 3> u_r_s = sat_r_.apply(u_r_);
     if (on_limit(u_r_, box_r_)) status |= DiEnmpcStatus::kRotationalOnLimit;
 
-    // 5. Low-pass of u_r (eq. 36).
-    C_r_.update(u_r_s.value);
+    // 5. Saturation (the identity on the boxed DI state, as in step 3) and low-pass of u_r (eq. 36).
+    C_r_.update(u_r_);
 
-    // 6. The applied command, with every stage for the log.
-    out->commanded = Vec4<S>(u_t_(0), u_r_(0), u_r_(1), u_r_(2));
-    out->saturated = Vec4<S>(u_t_s.value(0), u_r_s.value(0), u_r_s.value(1), u_r_s.value(2));
+    // 6. The applied command [C_t,1, C_r]: write_command below.
 
     // 7. EHGO with the measurements and the applied inputs (eq. 34); its F_T and F_R with the
-    //    shared trigonometry and state terms (Theta_e of step 4).
+    //    shared trigonometry and state terms (Theta_e of step 4). Its inputs are finite: the
+    //    measurement passed step 0, C_t and C_r lie in their boxes.
     const Vec3<S>& C_r = C_r_.value();
-    EhgoInput<S> in;
-    in.velocity = y.velocity;
-    in.euler_rate = rates_meas;
-    in.euler = y.euler;
-    in.u_t = C_t;
-    in.u_r = C_r;
-    in.psi = psi;
     Vec3<S> F_T_obs, F_R_obs;
-    const EulerTrig<S> t_obs(box_sincos(C_t(1), small_t_), box_sincos(C_t(2), small_t_), psi_trig);
-    const FlappingTrig<S> f_obs(box_sincos(C_r(1), small_r_), box_sincos(C_r(2), small_r_));
+    SinCos<S> phi_c, theta_c, a1s_c, b1s_c;
+    box_sincos(C_t, small_t_, &phi_c, &theta_c);
+    box_sincos(C_r, small_r_, &a1s_c, &b1s_c);
+    const EulerTrig<S> t_obs(phi_c, theta_c, psi_trig);
+    const FlappingTrig<S> f_obs(a1s_c, b1s_c);
     translational_dynamics(model_, C_t, t_obs, &F_T_obs);
     const ModelStatus rot_obs = rotational_dynamics(model_, rot, C_r, f_obs, C_t(0), &F_R_obs);
-    if (observer_.step(in, F_T_obs, F_R_obs, rot_obs) == ModelStatus::kNonFinite)
+    if (observer_.update(y.velocity, rates_meas, F_T_obs, F_R_obs, rot_obs) == ModelStatus::kNonFinite)
       status |= DiEnmpcStatus::kObserverHeld;
 
     write_command(out, status);
-    last_ = *out;
   }
 
   const char* name() const noexcept override { return "di-enmpc"; }
@@ -336,8 +334,6 @@ template <typename S> class DiEnmpcController final : public Controller<S> {
       : p_(p),
         model_(p.model),
         observer_(observer),
-        sat_t_(SymmetricSaturation<S, 3>::create(di_enmpc_detail::sym(p.M_t_effective())).value()),
-        sat_r_(SymmetricSaturation<S, 3>::create(di_enmpc_detail::sym(p.M_r)).value()),
         C_t_(LowPass<S, 3>::create(di_enmpc_detail::lp(p.alpha_t)).value()),
         C_r_(LowPass<S, 3>::create(di_enmpc_detail::lp(p.alpha_r)).value()),
         rejections_(p.input_check.rejections_until_degraded) {
@@ -367,10 +363,14 @@ template <typename S> class DiEnmpcController final : public Controller<S> {
     return false;
   }
 
-  /// Writes the applied command, the status and the diagnostics.
+  /// Writes the command of the current state (every stage), the status and the diagnostics. The
+  /// saturated stage equals the DI state: u_t and u_r stay in their boxes, which lie inside the
+  /// saturation limits M_t (T_min > 0 > -M_t,1) and M_r, so eq. (36)'s sat() is the identity on them.
   void write_command(ControlCommand<S>* out, std::uint32_t status) const noexcept {
     const Vec3<S>& C_t = C_t_.value();
     const Vec3<S>& C_r = C_r_.value();
+    out->commanded = Vec4<S>(u_t_(0), u_r_(0), u_r_(1), u_r_(2));
+    out->saturated = out->commanded;
     out->applied = Vec4<S>(C_t(0), C_r(0), C_r(1), C_r(2));
     out->status = status;
     out->rejected_ticks = 0;
@@ -396,7 +396,6 @@ template <typename S> class DiEnmpcController final : public Controller<S> {
   DiEnmpcParameters<S> p_;
   ModelConstants<S> model_;  ///< p_.model with its reciprocals
   HighGainObserver<S> observer_;
-  SymmetricSaturation<S, 3> sat_t_, sat_r_;
   LowPass<S, 3> C_t_, C_r_;
   S k_p_ = S(0), k_v_ = S(0), k1_r_ = S(0), k2_r_ = S(0);
   Vec3<S> E2_, E3_;
@@ -407,7 +406,6 @@ template <typename S> class DiEnmpcController final : public Controller<S> {
   Vec3<S> u_t_ = Vec3<S>::Zero(), u_r_ = Vec3<S>::Zero();
   Vec3<S> F_chi_ = Vec3<S>::Zero(), F_theta_ = Vec3<S>::Zero();
   bool small_t_ = false, small_r_ = false;  ///< angle limits of M_t, M_r within kSmallAngleMax
-  ControlCommand<S> last_;
   RejectionCounter rejections_;
 };
 

@@ -63,14 +63,16 @@ template <typename S> struct InputCheckParameters {
 
 namespace input_check_detail {
 
+/// |x| <= limit. The limits are finite (InputCheckParameters::validate), so the one comparison is
+/// also the finiteness check: it is false for NaN and for ±Inf.
 template <typename S> bool plausible(S x, S limit) noexcept {
   using std::abs;
-  return is_finite(x) && abs(x) <= limit;
+  return abs(x) <= limit;
 }
 template <typename Derived, typename S> bool plausible(const Eigen::MatrixBase<Derived>& v, S limit) noexcept {
-  bool ok = true;
-  for (Eigen::Index i = 0; i < v.size(); ++i) ok = plausible(v.coeff(i), limit) && ok;
-  return ok;
+  for (Eigen::Index i = 0; i < v.size(); ++i)
+    if (!plausible(v.coeff(i), limit)) return false;
+  return true;
 }
 
 }  // namespace input_check_detail
@@ -82,6 +84,7 @@ template <typename S> struct InputCheckResult {
   std::uint32_t status = 0;
   Vec3<S> euler_rate = Vec3<S>::Zero();
   EulerTrig<S> euler_trig;
+  Mat3<S> W_inv = Mat3<S>::Identity();  ///< W(eta_meas)^-1 (identity unless accepted)
   bool accepted() const noexcept { return status == 0; }
 };
 
@@ -116,8 +119,10 @@ InputCheckResult<S> check_inputs(const HelicopterParameters<S>& model, const Inp
   }
   if (bad == 0) {
     out.euler_trig = EulerTrig<S>(y.euler);  // finite angles: sincos (core/trig.hpp), |phi|, |theta| < 1.5
-    if (measured_euler_rates(model, y.euler, out.euler_trig, y.body_rate, &out.euler_rate) != ModelStatus::kOk)
-      bad |= CS::kAttitudeOutOfDomain;  // not reached: the checks above cover measured_euler_rates' refusals
+    // vartheta = W(eta)^-1 omega (METHOD §2.1, §5.3; measured_euler_rates, whose refusals the checks
+    // above already cover), with W^-1 kept for the rotational model terms of the tick.
+    out.W_inv = euler_rate_matrix_inverse(out.euler_trig);
+    out.euler_rate = out.W_inv * y.body_rate;
   }
   out.status = bad == 0 ? 0u : (bad | CS::kMeasurementRejected);
   return out;

@@ -289,6 +289,7 @@ template <typename S> class HighGainObserver {
     vartheta_hat_ = euler_rate_meas;
     sigma_chi_hat_.setZero();
     sigma_theta_hat_.setZero();
+    saturate_outputs();
     return ModelStatus::kOk;
   }
 
@@ -306,7 +307,7 @@ template <typename S> class HighGainObserver {
     translational_dynamics(p, in.psi, in.u_t, &F_T);
     const ModelStatus rot =
         rotational_dynamics(p, make_rotational_state(in.euler, euler_rate_s()), in.u_r, in.u_t(0), &F_R);
-    return update(in, F_T, F_R, rot);
+    return update(in.velocity, in.euler_rate, F_T, F_R, rot);
   }
 
   /// step() with the model accelerations supplied by the caller, who evaluated them with shared
@@ -315,7 +316,44 @@ template <typename S> class HighGainObserver {
   /// step(p, in) when they are those values; same statuses.
   ModelStatus step(const EhgoInput<S>& in, const Vec3<S>& F_T, const Vec3<S>& F_R, ModelStatus rot) noexcept {
     if (!inputs_finite(in)) return ModelStatus::kNonFinite;
-    return update(in, F_T, F_R, rot);
+    return update(in.velocity, in.euler_rate, F_T, F_R, rot);
+  }
+
+  /// The update of (34) alone, from the measured velocity and Euler rates and the model
+  /// accelerations F_T, F_R (status rot) that the caller evaluated at the applied inputs, for a
+  /// caller whose inputs are finite by construction (control/di_enmpc.hpp: the measurement passed
+  /// its input check, the applied commands lie in their boxes). Nothing else is checked first;
+  /// a non-finite result (a non-finite input, an overflow) leaves the state untouched and returns
+  /// kNonFinite, and the rotational channels are held unless rot is kOk, as in step().
+  ModelStatus update(const Vec3<S>& velocity_meas, const Vec3<S>& euler_rate_meas, const Vec3<S>& F_T,
+                     const Vec3<S>& F_R, ModelStatus rot) noexcept {
+    // Translational channels (eq. 34, first line).
+    const Vec3<S> e_X = velocity_meas - X_hat_;
+    const Vec3<S> X_next = X_hat_ + T_ * (F_T + sigma_chi_hat_ + k1_.template head<3>().cwiseProduct(e_X));
+    Vec3<S> sigma_chi_next = sigma_chi_hat_ + T_ * k2_.template head<3>().cwiseProduct(e_X);
+
+    // Rotational channels (eq. 34, second line), Theta_e = (eta_meas, sat(vartheta_hat)).
+    const Vec3<S> e_theta = euler_rate_meas - vartheta_hat_;
+    const Vec3<S> vartheta_next =
+        vartheta_hat_ + T_ * (F_R + sigma_theta_hat_ + k1_.template tail<3>().cwiseProduct(e_theta));
+    Vec3<S> sigma_theta_next = sigma_theta_hat_ + T_ * k2_.template tail<3>().cwiseProduct(e_theta);
+
+    if (gains_.saturation_policy == EhgoSaturationPolicy::kSaturateRecursion) {  // (eq. 16) option
+      sigma_chi_next = ehgo_detail::saturate(sigma_chi_next, gains_.sigma_chi_limit);
+      sigma_theta_next = ehgo_detail::saturate(sigma_theta_next, gains_.sigma_theta_limit);
+    }
+    if (!all_finite(X_next) || !all_finite(sigma_chi_next)) return ModelStatus::kNonFinite;
+    const bool rot_ok = rot == ModelStatus::kOk;
+    if (rot_ok && (!all_finite(vartheta_next) || !all_finite(sigma_theta_next))) return ModelStatus::kNonFinite;
+
+    X_hat_ = X_next;
+    sigma_chi_hat_ = sigma_chi_next;
+    if (rot_ok) {
+      vartheta_hat_ = vartheta_next;
+      sigma_theta_hat_ = sigma_theta_next;
+    }
+    saturate_outputs();
+    return rot_ok ? ModelStatus::kOk : rot;
   }
 
   /// Positional form of step(); same semantics.
@@ -331,17 +369,16 @@ template <typename S> class HighGainObserver {
     return step(p, in);
   }
 
-  // Saturated outputs (eq. 16): what the controllers use.
+  // Saturated outputs (eq. 16): what the controllers use. Computed once whenever the state
+  // changes (reset(), step()), so reading them costs nothing.
   /// v̂_s = sat(X̂), m/s.
-  Vec3<S> velocity_s() const noexcept { return ehgo_detail::saturate(X_hat_, gains_.velocity_limit); }
+  const Vec3<S>& velocity_s() const noexcept { return velocity_s_; }
   /// ϑ̂_s = sat(ϑ̂) = [φ̂̇, θ̂̇, ψ̂̇], rad/s.
-  Vec3<S> euler_rate_s() const noexcept { return ehgo_detail::saturate(vartheta_hat_, gains_.euler_rate_limit); }
+  const Vec3<S>& euler_rate_s() const noexcept { return euler_rate_s_; }
   /// σ̂_χ,s = sat(σ̂_χ), m/s².
-  Vec3<S> sigma_chi_s() const noexcept { return ehgo_detail::saturate(sigma_chi_hat_, gains_.sigma_chi_limit); }
+  const Vec3<S>& sigma_chi_s() const noexcept { return sigma_chi_s_; }
   /// σ̂_Θ,s = sat(σ̂_Θ), rad/s².
-  Vec3<S> sigma_theta_s() const noexcept {
-    return ehgo_detail::saturate(sigma_theta_hat_, gains_.sigma_theta_limit);
-  }
+  const Vec3<S>& sigma_theta_s() const noexcept { return sigma_theta_s_; }
 
   // The recursion's own (unsaturated under the default policy) state of (34).
   const Vec3<S>& velocity_hat() const noexcept { return X_hat_; }
@@ -359,38 +396,22 @@ template <typename S> class HighGainObserver {
            all_finite(in.u_r) && is_finite(in.psi);
   }
 
-  /// The update of (34) from finite inputs and the model accelerations F_T, F_R (status rot).
-  ModelStatus update(const EhgoInput<S>& in, const Vec3<S>& F_T, const Vec3<S>& F_R, ModelStatus rot) noexcept {
-    // Translational channels (eq. 34, first line).
-    const Vec3<S> e_X = in.velocity - X_hat_;
-    const Vec3<S> X_next = X_hat_ + T_ * (F_T + sigma_chi_hat_ + k1_.template head<3>().cwiseProduct(e_X));
-    Vec3<S> sigma_chi_next = sigma_chi_hat_ + T_ * k2_.template head<3>().cwiseProduct(e_X);
-
-    // Rotational channels (eq. 34, second line), Theta_e = (eta_meas, sat(vartheta_hat)).
-    const Vec3<S> e_theta = in.euler_rate - vartheta_hat_;
-    const Vec3<S> vartheta_next =
-        vartheta_hat_ + T_ * (F_R + sigma_theta_hat_ + k1_.template tail<3>().cwiseProduct(e_theta));
-    Vec3<S> sigma_theta_next = sigma_theta_hat_ + T_ * k2_.template tail<3>().cwiseProduct(e_theta);
-
-    if (gains_.saturation_policy == EhgoSaturationPolicy::kSaturateRecursion) {  // (eq. 16) option
-      sigma_chi_next = ehgo_detail::saturate(sigma_chi_next, gains_.sigma_chi_limit);
-      sigma_theta_next = ehgo_detail::saturate(sigma_theta_next, gains_.sigma_theta_limit);
-    }
-    if (!all_finite(X_next) || !all_finite(sigma_chi_next)) return ModelStatus::kNonFinite;
-    const bool rot_ok = rot == ModelStatus::kOk;
-    if (rot_ok && (!all_finite(vartheta_next) || !all_finite(sigma_theta_next))) return ModelStatus::kNonFinite;
-
-    X_hat_ = X_next;
-    sigma_chi_hat_ = sigma_chi_next;
-    if (!rot_ok) return rot;
-    vartheta_hat_ = vartheta_next;
-    sigma_theta_hat_ = sigma_theta_next;
-    return ModelStatus::kOk;
+  /// The outputs of eq. (16) from the current state. The state is always finite (reset() and
+  /// update() store nothing else), so a plain min/max clamp is sat() here.
+  void saturate_outputs() noexcept {
+    const auto sat = [](const Vec3<S>& v, const Vec3<S>& limit) -> Vec3<S> {
+      return v.cwiseMax(-limit).cwiseMin(limit);
+    };
+    velocity_s_ = sat(X_hat_, gains_.velocity_limit);
+    euler_rate_s_ = sat(vartheta_hat_, gains_.euler_rate_limit);
+    sigma_chi_s_ = sat(sigma_chi_hat_, gains_.sigma_chi_limit);
+    sigma_theta_s_ = sat(sigma_theta_hat_, gains_.sigma_theta_limit);
   }
 
   HighGainObserver(const EhgoGains<S>& g, S T) : gains_(g), T_(T) {
     k1_ = g.h1 / g.eps4;                // H = diag(h_i1)/ε4 (eq. 34)
     k2_ = g.h2 / (g.eps4 * g.eps4);     // H_σ = diag(h_i2)/ε4² (eq. 34)
+    saturate_outputs();
   }
 
   EhgoGains<S> gains_;
@@ -400,6 +421,7 @@ template <typename S> class HighGainObserver {
   Vec3<S> vartheta_hat_ = Vec3<S>::Zero();
   Vec3<S> sigma_chi_hat_ = Vec3<S>::Zero();
   Vec3<S> sigma_theta_hat_ = Vec3<S>::Zero();
+  Vec3<S> velocity_s_, euler_rate_s_, sigma_chi_s_, sigma_theta_s_;  ///< sat() of the four above (eq. 16)
 };
 
 /// The continuous third-order EHGO (eqs. 12–14), as a derivative function for rk4_step.

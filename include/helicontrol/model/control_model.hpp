@@ -88,10 +88,12 @@ template <typename S> struct RotationalTerms {
   ModelStatus status = ModelStatus::kOk;
 };
 
-/// The state-only terms of F_R at Theta, whose Euler angles' sines and cosines are t.
+/// The state-only terms of F_R at Theta, whose Euler angles' sines and cosines are t and whose
+/// W^-1 is W_inv = euler_rate_matrix_inverse(t) (computed once by the caller, e.g. with the
+/// measured Euler rates: control/measurement_check.hpp).
 template <typename S>
 RotationalTerms<S> rotational_terms(const ModelConstants<S>& m, const RotationalState<S>& Theta,
-                                    const EulerTrig<S>& t) noexcept {
+                                    const EulerTrig<S>& t, const Mat3<S>& W_inv) noexcept {
   RotationalTerms<S> r;
   if (!all_finite(Theta)) {
     r.status = ModelStatus::kNonFinite;
@@ -102,12 +104,19 @@ RotationalTerms<S> rotational_terms(const ModelConstants<S>& m, const Rotational
     return r;
   }
   r.trig = t;
-  r.W_inv = euler_rate_matrix_inverse(t);                               // (METHOD §2.1)
+  r.W_inv = W_inv;                                                      // (METHOD §2.1)
   const Vec3<S> eta_dot = euler_rates(Theta);
   const Vec3<S> omega = euler_rate_matrix(t) * eta_dot;                 // omega = W eta_dot
   r.gyroscopic = omega.cross(m.inertia.cwiseProduct(omega));            // omega x J omega
   r.wdot_rate = euler_rate_matrix_dot_times_rate(t, eta_dot);           // Wdot eta_dot
   return r;
+}
+
+/// The state-only terms of F_R at Theta, whose Euler angles' sines and cosines are t.
+template <typename S>
+RotationalTerms<S> rotational_terms(const ModelConstants<S>& m, const RotationalState<S>& Theta,
+                                    const EulerTrig<S>& t) noexcept {
+  return rotational_terms(m, Theta, t, euler_rate_matrix_inverse(t));
 }
 
 /// Rotational dynamics (METHOD §2.1) from the shared state terms and the flapping trigonometry f
