@@ -3,9 +3,8 @@
 # valgrind --tool=callgrind for N and 2N steps of each controller, in double and float, and reports
 # (I(2N) - I(N)) / N, the cost of one step without the set-up (recording the input ring, building
 # the controller), which is the same in both runs. N is a multiple of the ring (1024 ticks), so
-# both runs cover whole laps of it. Then profiles the DI-ENMPC step alone (callgrind's
-# --toggle-collect on DiEnmpcController<S>::step) and lists where its instructions go, with the
-# calls per step of every callee (sin, cos, ...).
+# both runs cover whole laps of it. Then lists where the DI-ENMPC step's instructions go, function
+# by function, from the same two runs, with the calls per step of every function not inlined.
 # Writes docs/performance/instructions.txt and docs/performance/callgrind_di_enmpc_{double,float}.txt.
 # Installs valgrind when missing.
 # Usage: scripts/callgrind.sh [build-dir] [N]
@@ -52,49 +51,51 @@ awk '$1 == "di-enmpc" && $2 == "double" { printf "target di-enmpc double <= 700 
   "$result" >>"$result"
 cat "$result"
 
-# Profile of the DI-ENMPC step alone: inclusive cost per function, per step, and calls per step.
-for scalar in double float; do
-  file=$work/profile.di-enmpc.$scalar.out
-  valgrind --tool=callgrind --callgrind-out-file="$file" \
-    --toggle-collect="helicontrol::DiEnmpcController<$scalar>::step*" \
-    "$driver" di-enmpc "$scalar" "$n" >/dev/null 2>"$work/valgrind.log"
-  profile=$out/callgrind_di_enmpc_$scalar.txt
-  # Calls per callee (cfn= names the callee of the next calls= line; names may be compressed to
-  # "(id)" after their first use). The step is also called by the flight that records the ring,
-  # so everything is divided by the number of calls of the step itself.
+# Profile of the DI-ENMPC step: the difference of the N-step and 2N-step runs above, function by
+# function (self cost and calls), divided by N, i.e. what one more step costs in each function.
+# (Collecting only inside step() with --toggle-collect loses the functions the compiler reaches
+# from the step by a tail jump, so the two whole runs are compared instead.)
+self_costs() {
+  callgrind_annotate --inclusive=no --auto=no --threshold=100 "$1" 2>/dev/null |
+    awk '/^ *[0-9,]+ \( *[0-9.]+%\)  / && !/PROGRAM TOTALS/ {
+      line = $0
+      match(line, /^ *[0-9,]+/); ir = substr(line, RSTART, RLENGTH); gsub(/[ ,]/, "", ir)
+      match(line, /\( *[0-9.]+%\)/); fn = substr(line, RSTART + RLENGTH); sub(/^ +/, "", fn); sub(/ \[[^]]*\]$/, "", fn)
+      sub(/^[^:]*:/, "", fn)
+      print ir "\t" fn }'
+}
+# Calls per callee (cfn= names the callee of the next calls= line; names may be compressed to
+# "(id)" after their first use).
+call_counts() {
   awk '
-    /^fn=/  { name = substr($0, 4); if (match(name, /^\([0-9]+\)/)) { id = substr(name, 1, RLENGTH); rest = substr(name, RLENGTH + 2); if (rest != "") names[id] = rest; caller = id } else caller = name }
+    /^fn=/  { name = substr($0, 4); if (match(name, /^\([0-9]+\)/)) { id = substr(name, 1, RLENGTH); rest = substr(name, RLENGTH + 2); if (rest != "") names[id] = rest } }
     /^cfn=/ { name = substr($0, 5); if (match(name, /^\([0-9]+\)/)) { id = substr(name, 1, RLENGTH); rest = substr(name, RLENGTH + 2); if (rest != "") names[id] = rest; callee = id } else callee = name }
-    /^calls=/ { split(substr($0, 7), c, " "); calls[callee] += c[1]; pair[caller SUBSEP callee] += c[1] }
-    END {
-      for (k in calls) { nm = (k in names) ? names[k] : k; printf "%d\t%s\n", calls[k], nm }
-      for (k in pair) {
-        split(k, p, SUBSEP); a = (p[1] in names) ? names[p[1]] : p[1]; b = (p[2] in names) ? names[p[2]] : p[2]
-        if (b ~ /(^|_)(sin|cos|sincos)f?(_|$)/) printf "%d\t%s <- %s\n", pair[k], b, a > "/dev/stderr"
-      }
-    }' "$file" >"$work/calls.$scalar.txt" 2>"$work/trig_callers.$scalar.txt"
-  steps=$(awk -F'\t' -v s="$scalar" 'index($2, "helicontrol::DiEnmpcController<" s ">::step(") == 1 { print $1; exit }' "$work/calls.$scalar.txt")
-  total=$(awk '/^(summary|totals):/ {print $2; exit}' "$file")
+    /^calls=/ { split(substr($0, 7), c, " "); calls[callee] += c[1] }
+    END { for (k in calls) { nm = (k in names) ? names[k] : k; printf "%d\t%s\n", calls[k], nm } }' "$1"
+}
+# Per-step difference of two "count<TAB>name" lists (2N run minus N run, over N).
+per_step() {
+  awk -F'\t' -v n="$n" 'NR == FNR { a[$2] += $1; next } { b[$2] += $1 }
+    END { for (k in b) { d = (b[k] - a[k]) / n; if (d >= 0.05) printf "%9.1f  %s\n", d, k } }' "$1" "$2" | sort -rn
+}
+for scalar in double float; do
+  short=$work/di-enmpc.$scalar.$n.out
+  long=$work/di-enmpc.$scalar.$((2 * n)).out
+  self_costs "$short" >"$work/self.short.txt"
+  self_costs "$long" >"$work/self.long.txt"
+  call_counts "$short" >"$work/calls.short.txt"
+  call_counts "$long" >"$work/calls.long.txt"
+  profile=$out/callgrind_di_enmpc_$scalar.txt
   {
-    echo "# DI-ENMPC ($scalar) step profile: callgrind --toggle-collect on DiEnmpcController<$scalar>::step (scripts/callgrind.sh)"
+    echo "# DI-ENMPC ($scalar) step profile: per-function difference of the runs of $n and $((2 * n)) steps, over $n (scripts/callgrind.sh)"
     echo "# commit: $commit"
-    awk -v t="$total" -v n="$steps" 'BEGIN { printf "# %d calls of the step profiled (the driver'"'"'s %d, plus the recording flight'"'"'s when it flies the same scalar), %.1f instructions per step\n", n, '"$n"', t / n }'
+    awk -v c="di-enmpc" -v s="$scalar" '$1 == c && $2 == s { printf "# %.1f instructions per step\n", $5 }' "$result"
     echo
-    echo "## instructions per step by function (self cost, callgrind_annotate)"
-    callgrind_annotate --inclusive=no --threshold=99.5 "$file" 2>/dev/null |
-      awk -v n="$steps" '/^ *[0-9,]+ \( *[0-9.]+%\)  / && !/PROGRAM TOTALS/ {
-        line = $0
-        match(line, /^ *[0-9,]+/); ir = substr(line, RSTART, RLENGTH); gsub(/[ ,]/, "", ir)
-        match(line, /\( *[0-9.]+%\)/); pct = substr(line, RSTART + 1, RLENGTH - 2); gsub(/ /, "", pct)
-        fn = substr(line, RSTART + RLENGTH); sub(/^ +/, "", fn); sub(/ \[[^]]*\]$/, "", fn)
-        printf "%9.1f  %7s  %s\n", ir / n, pct, fn }' | cut -c1-200
+    echo "## instructions per step by function (self cost; inlined code counts in its caller)"
+    per_step "$work/self.short.txt" "$work/self.long.txt" | cut -c1-200
     echo
-    echo "## sin/cos calls per step by caller"
-    awk -F'\t' -v n="$steps" '{ printf "%8.2f  %s\n", $1 / n, $2 }' "$work/trig_callers.$scalar.txt" | sort -rn | cut -c1-200
-    echo
-    echo "## calls per step of each function called inside the step"
-    awk -F'\t' -v n="$steps" '{ printf "%8.2f  %s\n", $1 / n, $2 }' "$work/calls.$scalar.txt" | sort -rn |
-      awk '$1 > 0' | cut -c1-200
+    echo "## calls per step of each function that is not inlined"
+    per_step "$work/calls.short.txt" "$work/calls.long.txt" | cut -c1-200
   } >"$profile"
   echo "wrote $profile"
 done
