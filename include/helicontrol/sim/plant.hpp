@@ -91,6 +91,39 @@ namespace detail {
 /// polynomial path without reduction for |x| <= pi/4 (the flapping angles and, near hover, the
 /// attitude) and is accurate to 2 ulps everywhere (the plant is the truth: any angle is valid).
 template <typename S> inline SinCos<S> plant_sincos(S x) noexcept { return helicontrol::sincos(x); }
+
+/// plant_sincos(x) bit for bit, with the small-angle polynomial (what sincos evaluates for
+/// |x| <= pi/4) inlined into the caller and only the range reduction behind a call.
+template <typename S> inline SinCos<S> plant_sincos_inline(S x) noexcept {
+  using std::abs;
+  return abs(x) <= kSmallAngleMax<S> ? sincos_small(x) : plant_sincos(x);
+}
+
+/// plant_sincos of four angles at once, into s[] and c[]: when all four are within
+/// kSmallAngleMax (pi/4; the flapping angles always, the tilt near hover) every value is
+/// core/trig.hpp's small-angle polynomial, which is what sincos evaluates for such an angle, so
+/// the results are those of plant_sincos bit for bit. The loop over four independent angles lets
+/// the compiler evaluate two (SSE2) or four (AVX) polynomials per instruction, which is why this
+/// is a loop over arrays rather than four calls; it is the same IEEE arithmetic per lane (no
+/// contraction into fused multiply-adds on x86-64). Otherwise each angle takes plant_sincos.
+template <typename S> inline void plant_sincos4(const S (&x)[4], S (&s)[4], S (&c)[4]) noexcept {
+  using std::abs;
+  bool small = true;
+  for (int i = 0; i < 4; ++i) small = small && abs(x[i]) <= kSmallAngleMax<S>;
+  if (small) {
+    for (int i = 0; i < 4; ++i) {
+      const SinCos<S> v = sincos_small(x[i]);
+      s[i] = v.s;
+      c[i] = v.c;
+    }
+  } else {
+    for (int i = 0; i < 4; ++i) {
+      const SinCos<S> v = plant_sincos(x[i]);
+      s[i] = v.s;
+      c[i] = v.c;
+    }
+  }
+}
 }  // namespace detail
 
 /// The truth plant: constant parameters; the state lives outside (one plant serves many runs).
@@ -127,31 +160,26 @@ template <typename S> class Plant {
 
   /// `substeps` classical RK4 steps of length h of x' = derivative(x, u_cmd, wind) in place, with
   /// u_cmd and wind held (the same arithmetic as rk4_step of integrate/rk4.hpp on derivative():
-  /// x + h/6 (k1 + 2 k2 + 2 k3 + k4)), without temporaries of the state type.
+  /// x + h/6 (k1 + 2 k2 + 2 k3 + k4)).
   void integrate(State* x, const Input& u_cmd, const Vec3<S>& wind, S h, int substeps) const noexcept {
     const Held held = hold_terms(u_cmd, wind);
     const S half = h / S(2);
     const S sixth = h / S(6);
-    S* const xp = x->data();
-    S k[16], sum[16], stage[16];
+    // Whole-vector updates (Eigen, two or four elements per instruction): the same arithmetic per
+    // element as the loops of rk4_step.
+    State k, sum, stage;
     for (int n = 0; n < substeps; ++n) {
-      derivative_into(xp, held, k);
-      for (int i = 0; i < 16; ++i) {
-        sum[i] = k[i];
-        stage[i] = xp[i] + half * k[i];
-      }
-      derivative_into(stage, held, k);
-      for (int i = 0; i < 16; ++i) {
-        sum[i] += S(2) * k[i];
-        stage[i] = xp[i] + half * k[i];
-      }
-      derivative_into(stage, held, k);
-      for (int i = 0; i < 16; ++i) {
-        sum[i] += S(2) * k[i];
-        stage[i] = xp[i] + h * k[i];
-      }
-      derivative_into(stage, held, k);
-      for (int i = 0; i < 16; ++i) xp[i] += sixth * (sum[i] + k[i]);
+      derivative_into(x->data(), held, k.data());
+      sum = k;
+      stage = *x + half * k;
+      derivative_into(stage.data(), held, k.data());
+      sum += S(2) * k;
+      stage = *x + half * k;
+      derivative_into(stage.data(), held, k.data());
+      sum += S(2) * k;
+      stage = *x + h * k;
+      derivative_into(stage.data(), held, k.data());
+      *x += sixth * (sum + k);
     }
   }
 
@@ -197,6 +225,7 @@ template <typename S> class Plant {
       lagged_[i] = params_.actuator_tau(i) > S(0);
       inv_tau_[i] = lagged_[i] ? S(1) / params_.actuator_tau(i) : S(0);
     }
+    all_lagged_ = lagged_[0] && lagged_[1] && lagged_[2] && lagged_[3];
     tail_pitch_torque_ = b.s_T != S(0);
   }
 
@@ -221,11 +250,16 @@ template <typename S> class Plant {
     const S T_m = x[PlantIndex::kActuator], T_t = x[PlantIndex::kActuator + 1];
     const S a1s = x[PlantIndex::kActuator + 2], b1s = x[PlantIndex::kActuator + 3];
 
-    const SinCos<S> ph = detail::plant_sincos(x[PlantIndex::kEuler]);
-    const SinCos<S> th = detail::plant_sincos(x[PlantIndex::kEuler + 1]);
-    const SinCos<S> ps = detail::plant_sincos(x[PlantIndex::kEuler + 2]);
-    const SinCos<S> fa = detail::plant_sincos(a1s);
-    const SinCos<S> fb = detail::plant_sincos(b1s);
+    // Sines and cosines of phi, theta, a1s, b1s together (detail::plant_sincos4), psi alone (its
+    // range is not small in general: detail::plant_sincos_inline).
+    const S angles[4] = {x[PlantIndex::kEuler], x[PlantIndex::kEuler + 1], a1s, b1s};
+    S sines[4], cosines[4];
+    detail::plant_sincos4(angles, sines, cosines);
+    const SinCos<S> ph{sines[0], cosines[0]};
+    const SinCos<S> th{sines[1], cosines[1]};
+    const SinCos<S> ps = detail::plant_sincos_inline(x[PlantIndex::kEuler + 2]);
+    const SinCos<S> fa{sines[2], cosines[2]};
+    const SinCos<S> fb{sines[3], cosines[3]};
 
     // Body force f_b = [X_M, Y_M + Y_T, Z_M] = T_m [-sin a1s, sin b1s, -cos a1s cos b1s] + [0, -T_t, 0]
     // (METHOD §2.1, §3; model/rotor.hpp main_rotor_force).
@@ -281,8 +315,14 @@ template <typename S> class Plant {
     dx[PlantIndex::kEulerRate + 2] = (ph.s * a1 + ph.c * a2) * inv_c;
 
     // First-order actuator lags u_act' = (u_cmd - u_act) / tau_i; tau_i = 0: no lag (METHOD §3).
-    for (int i = 0; i < 4; ++i)
-      dx[PlantIndex::kActuator + i] = lagged_[i] ? (held.u[i] - x[PlantIndex::kActuator + i]) * inv_tau_[i] : S(0);
+    // With every actuator lagged (the usual case) the loop has no branch and vectorises.
+    if (all_lagged_) {
+      for (int i = 0; i < 4; ++i)
+        dx[PlantIndex::kActuator + i] = (held.u[i] - x[PlantIndex::kActuator + i]) * inv_tau_[i];
+    } else {
+      for (int i = 0; i < 4; ++i)
+        dx[PlantIndex::kActuator + i] = lagged_[i] ? (held.u[i] - x[PlantIndex::kActuator + i]) * inv_tau_[i] : S(0);
+    }
   }
 
   PlantParameters<S> params_;
@@ -291,6 +331,7 @@ template <typename S> class Plant {
   S inv_inertia_[3] = {S(1), S(1), S(1)};
   S inv_tau_[4] = {S(0), S(0), S(0), S(0)};
   bool lagged_[4] = {false, false, false, false};
+  bool all_lagged_ = false;  ///< every lagged_[i]
   bool tail_pitch_torque_ = false;
 };
 
