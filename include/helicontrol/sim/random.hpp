@@ -167,17 +167,35 @@ class Rng {
       has_cached_ = false;
       return cached_;
     }
+    const PolarPoint q = polar_point();
+    const double f = polar_factor(q.s);
+    cached_ = q.b * f;
+    has_cached_ = true;
+    return q.a * f;
+  }
+
+  /// The accepted point of one polar-method draw: a, b uniform in [-1, 1)^2 with 0 < s < 1.
+  struct PolarPoint {
+    double a, b, s;  ///< s = a^2 + b^2
+  };
+
+  /// The first half of normal() without its cache: draws (a, b) until 0 < s = a^2 + b^2 < 1.
+  /// With f = polar_factor(s), a f and b f are the two deviates normal() returns for it, bit for
+  /// bit. For callers that draw several pairs at once (sim/sensors.hpp): the cheap rejection loops
+  /// first, then the logarithms, divisions and square roots of all pairs together, where none
+  /// waits behind a mispredicted loop branch.
+  PolarPoint polar_point() noexcept {
     double a = 0.0, b = 0.0, s = 0.0;
     do {
       a = 2.0 * uniform() - 1.0;
       b = 2.0 * uniform() - 1.0;
       s = a * a + b * b;
     } while (!(s < 1.0 && s > 0.0));
-    const double f = std::sqrt(-2.0 * detail::portable_log(s) / s);
-    cached_ = b * f;
-    has_cached_ = true;
-    return a * f;
+    return PolarPoint{a, b, s};
   }
+
+  /// f = sqrt(-2 ln s / s) of the polar method, for 0 < s < 1.
+  static double polar_factor(double s) noexcept { return std::sqrt(-2.0 * detail::portable_log(s) / s); }
 
   /// Normal deviate with the given mean and standard deviation.
   double normal(double mean, double stddev) noexcept { return mean + stddev * normal(); }

@@ -138,10 +138,28 @@ template <typename S> class Sensors {
       return last_;
     }
     status_ = SensorStatus::kOk;
-    last_.position = channel(SensorGroup::kPosition, truth.position, base, false);
-    last_.velocity = channel(SensorGroup::kVelocity, truth.velocity, base, false);
-    last_.euler = channel(SensorGroup::kEuler, truth.euler, base, true);
-    last_.body_rate = channel(SensorGroup::kBodyRate, truth.body_rate, base, false);
+    // The normals of every group (file header): group g's stream gives the polar pairs
+    // (a0, b0), (a1, b1) and, with a bias walk, (a2, b2); the noise normals are a0 f0, b0 f0,
+    // a1 f1 and the walk normals b1 f1, a2 f2, b2 f2 (f_j = Rng::polar_factor(s_j)), exactly the
+    // values of six Rng::normal() calls on that stream. All rejection loops run first and the
+    // logarithms and square roots of all pairs after them: they are independent, so the CPU
+    // overlaps them instead of restarting after each unpredictable rejection branch.
+    Rng::PolarPoint q[kNumSensorGroups][kPairsPerGroup];
+    double f[kNumSensorGroups][kPairsPerGroup];
+    for (int g = 0; g < kNumSensorGroups; ++g) {
+      Rng stream = Rng::stream(base, static_cast<std::uint64_t>(g));
+      for (int j = 0; j < pairs_[g]; ++j) q[g][j] = stream.polar_point();
+    }
+    for (int g = 0; g < kNumSensorGroups; ++g)
+      for (int j = 0; j < pairs_[g]; ++j) f[g][j] = Rng::polar_factor(q[g][j].s);
+    const Vec3<S>* const x[kNumSensorGroups] = {&truth.position, &truth.velocity, &truth.euler, &truth.body_rate};
+    Vec3<S>* const out[kNumSensorGroups] = {&last_.position, &last_.velocity, &last_.euler, &last_.body_rate};
+    for (int g = 0; g < kNumSensorGroups; ++g) {
+      const Vec3<S> eta(S(q[g][0].a * f[g][0]), S(q[g][0].b * f[g][0]), S(q[g][1].a * f[g][1]));
+      Vec3<S> zeta = Vec3<S>::Zero();
+      if (pairs_[g] == kPairsPerGroup) zeta << S(q[g][1].b * f[g][1]), S(q[g][2].a * f[g][2]), S(q[g][2].b * f[g][2]);
+      *out[g] = channel(static_cast<SensorGroup>(g), *x[g], eta, zeta);
+    }
     return last_;
   }
 
@@ -175,28 +193,28 @@ template <typename S> class Sensors {
     Vec3<S> walk = Vec3<S>::Zero();
   };
 
+  /// Polar pairs a group draws per sample: two for its 3 noise normals, a third for its 3 walk
+  /// normals (the fourth normal of the noise pairs is the first walk normal).
+  static constexpr int kPairsPerGroup = 3;
+
   explicit Sensors(const SensorParameters<S>& p) : p_(p) {
     using std::sqrt;
     sqrt_period_ = sqrt(p_.sample_period_s);
-    for (int g = 0; g < kNumSensorGroups; ++g)
+    for (int g = 0; g < kNumSensorGroups; ++g) {
       walks_[static_cast<std::size_t>(g)] = !(p_.group(static_cast<SensorGroup>(g)).bias_walk_sigma.array() == S(0)).all();
+      pairs_[g] = walks_[static_cast<std::size_t>(g)] ? 3 : 2;
+    }
     reset();
   }
 
-  Vec3<S> channel(SensorGroup g, const Vec3<S>& x, std::uint64_t base, bool wrap_yaw) noexcept {
+  /// Group g's measurement of x with its noise normals eta and walk normals zeta (used only when
+  /// the group has a bias walk).
+  Vec3<S> channel(SensorGroup g, const Vec3<S>& x, const Vec3<S>& eta, const Vec3<S>& zeta) noexcept {
     const SensorChannelParameters<S>& cp = p_.group(g);
     ChannelState& st = state_[static_cast<std::size_t>(g)];
-    Rng rng = Rng::stream(base, static_cast<std::uint64_t>(g));
-    Vec3<S> eta;
-    for (int i = 0; i < 3; ++i) eta(i) = S(rng.normal());
-
     Vec3<S> m = x + cp.bias + st.walk + cp.noise_sigma.cwiseProduct(eta);
-    if (wrap_yaw) m(2) = wrap_angle(m(2));
-    if (walks_[static_cast<std::size_t>(g)]) {
-      Vec3<S> zeta;
-      for (int i = 0; i < 3; ++i) zeta(i) = S(rng.normal());
-      st.walk += sqrt_period_ * cp.bias_walk_sigma.cwiseProduct(zeta);
-    }
+    if (g == SensorGroup::kEuler) m(2) = wrap_angle(m(2));  // psi wrapped to [-pi, pi)
+    if (walks_[static_cast<std::size_t>(g)]) st.walk += sqrt_period_ * cp.bias_walk_sigma.cwiseProduct(zeta);
 
     if (!st.primed) {
       for (auto& v : st.ring) v = m;
@@ -213,6 +231,7 @@ template <typename S> class Sensors {
   SensorParameters<S> p_;
   S sqrt_period_ = S(0);                                ///< sqrt(T), for the bias walk
   std::array<bool, kNumSensorGroups> walks_{};          ///< group g has a bias walk
+  int pairs_[kNumSensorGroups] = {2, 2, 2, 2};           ///< polar pairs group g draws per sample
   std::array<ChannelState, kNumSensorGroups> state_{};
   Measurement<S> last_;
   SensorStatus status_ = SensorStatus::kOk;
