@@ -288,9 +288,15 @@ template <typename S> class DrydenTurbulence {
   /// Phi, Q and chol(Q) of the normalised lateral filter for a normalised step h > 0.
   static LateralStep discretise_lateral(S h) noexcept {
     using std::exp;
+    return discretise_lateral(h, exp(-h));
+  }
+
+  /// discretise_lateral(h) with e^-h already known (the u channel's phi of the same step).
+  static LateralStep discretise_lateral(S h, S exp_minus_h) noexcept {
+    using std::exp;
     using std::sqrt;
     LateralStep d;
-    const S e = exp(-h);
+    const S e = exp_minus_h;
     d.phi << e, e * h, S(0), e;
     const S x = S(2) * h;
     const S e2 = x > S(0) ? exp(-x) : S(0);  // shared by the three P(n, 2h)
@@ -407,8 +413,9 @@ template <typename S> class DrydenTurbulence {
     using std::sqrt;
     const S v = effective_speed_given_mean(airspeed, mean_speed);
     const S hu = v * dt / length_uv;
-    xu_ = exp(-hu) * xu_ + sqrt(-expm1(S(-2) * hu)) * eta_u;  // 1 - phi^2 without cancellation
-    const LateralStep sv = discretise_lateral(v * dt / length_uv);  // L_v = L_u
+    const S phi_u = exp(-hu);
+    xu_ = phi_u * xu_ + sqrt(-expm1(S(-2) * hu)) * eta_u;  // 1 - phi^2 without cancellation
+    const LateralStep sv = discretise_lateral(hu, phi_u);  // L_v = L_u: the same step as u
     xv_ = sv.phi * xv_ + sv.chol * eta_v;
     const LateralStep sw = discretise_lateral(v * dt / length_w(alt));
     xw_ = sw.phi * xw_ + sw.chol * eta_w;
