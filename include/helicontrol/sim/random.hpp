@@ -71,10 +71,12 @@ inline double portable_log(double x) noexcept {
   int e = 0;
   double m = frexp_bits(x, &e);  // x = m 2^e, m in [0.5, 1)
   constexpr double kSqrtHalf = 0.70710678118654752440;
-  if (m < kSqrtHalf) {
-    m *= 2.0;  // exact
-    e -= 1;
-  }
+  // m < sqrt(1/2): m *= 2 (exact), e -= 1. Written as selects, not as a branch: for the polar
+  // method's s the condition is true about 40 % of the time in no pattern a branch predictor
+  // could follow (m * 1.0 is m exactly, so the result is the same).
+  const bool low = m < kSqrtHalf;
+  m *= low ? 2.0 : 1.0;
+  e -= low ? 1 : 0;
   const double t = (m - 1.0) / (m + 1.0);
   const double t2 = t * t;
   // Horner form of 1 + t2/3 + t2^2/5 + ... + t2^11/23.
