@@ -191,8 +191,8 @@ template <typename S> class Plant {
 
   /// Body rates omega = W(eta) eta_dot of a state (what a gyro measures).
   static Vec3<S> body_rate(const State& x) {
-    const SinCos<S> ph = detail::plant_sincos(x(PlantIndex::kEuler));
-    const SinCos<S> th = detail::plant_sincos(x(PlantIndex::kEuler + 1));
+    const SinCos<S> ph = detail::plant_sincos_inline(x(PlantIndex::kEuler));
+    const SinCos<S> th = detail::plant_sincos_inline(x(PlantIndex::kEuler + 1));
     const S dphi = x(PlantIndex::kEulerRate), dth = x(PlantIndex::kEulerRate + 1),
             dpsi = x(PlantIndex::kEulerRate + 2);
     // omega = W(eta) eta_dot, W of model/kinematics.hpp (METHOD §2.1).
