@@ -469,9 +469,12 @@ TEST(WindField, StepIsItsDefinitionFromThePublicFormulas) {
     double V = (vel - m).norm();
     V = std::max(V, mean.speed(h));
     V = std::max(V, p.speed_floor_mps);
+    // Draw order of sim/wind.hpp: u, then each pair's first draw as element 1, its second as 0.
     const double eta_u = mirror.normal();
-    const Vec2<double> eta_v(mirror.normal(), mirror.normal());
-    const Vec2<double> eta_w(mirror.normal(), mirror.normal());
+    const double v1 = mirror.normal(), v0 = mirror.normal();
+    const double w1 = mirror.normal(), w0 = mirror.normal();
+    const Vec2<double> eta_v(v0, v1);
+    const Vec2<double> eta_w(w0, w1);
     if (k == 0) {
       xu = eta_u;
       xv << 0.5 * eta_v(0), 0.5 * (eta_v(0) + eta_v(1));

@@ -199,6 +199,35 @@ class Rng {
   /// f = sqrt(-2 ln s / s) of the polar method, for 0 < s < 1.
   static double polar_factor(double s) noexcept { return std::sqrt(-2.0 * detail::portable_log(s) / s); }
 
+  /// n standard normal deviates into out[0..n): the values of n successive normal() calls, bit
+  /// for bit, and the same state afterwards (cache included). The rejection loops of all pairs
+  /// run first and their logarithms and square roots after them, so that these independent
+  /// computations overlap instead of each waiting behind an unpredictable loop branch.
+  void normals(double* out, int n) noexcept {
+    int i = 0;
+    if (n > 0 && has_cached_) {
+      has_cached_ = false;
+      out[i++] = cached_;
+    }
+    constexpr int kBatch = 4;  // pairs per batch
+    while (i < n) {
+      const int pairs = (n - i + 1) / 2 < kBatch ? (n - i + 1) / 2 : kBatch;
+      PolarPoint q[kBatch];
+      double f[kBatch];
+      for (int j = 0; j < pairs; ++j) q[j] = polar_point();
+      for (int j = 0; j < pairs; ++j) f[j] = polar_factor(q[j].s);
+      for (int j = 0; j < pairs; ++j) {
+        out[i++] = q[j].a * f[j];
+        if (i < n) {
+          out[i++] = q[j].b * f[j];
+        } else {
+          cached_ = q[j].b * f[j];
+          has_cached_ = true;
+        }
+      }
+    }
+  }
+
   /// Normal deviate with the given mean and standard deviation.
   double normal(double mean, double stddev) noexcept { return mean + stddev * normal(); }
 

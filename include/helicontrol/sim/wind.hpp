@@ -9,8 +9,8 @@
 // One WindField::step per control tick:
 //   1. h = -position.z; mean = MeanWind::velocity_ned(h)                         (log shear)
 //   2. airspeed = |velocity - mean|; V = max(airspeed, U(h), speed_floor)       (METHOD §7)
-//   3. advance the Dryden states once with dt (5 normal draws: u 1, v 2, w 2), rotate the
-//      wind-axes components [u, v, w] into NED
+//   3. advance the Dryden states once with dt (5 normal draws: u 1, v 2, w 2; the first draw of
+//      v and of w is its element 1), rotate the wind-axes components [u, v, w] into NED
 //   4. gusts at t = tick * dt (integer tick, never accumulated time)
 //   5. return mean + turbulence + gusts
 #pragma once
@@ -344,9 +344,15 @@ template <typename S> class DrydenTurbulence {
     const S alt = std::isfinite(altitude_m) ? altitude_m : S(0);  // clamps to the 10 ft floor
     const S vel = std::isfinite(airspeed_mps) ? airspeed_mps : S(0);
 
-    const S eta_u = S(rng.normal());
-    const Vec2<S> eta_v(S(rng.normal()), S(rng.normal()));
-    const Vec2<S> eta_w(S(rng.normal()), S(rng.normal()));
+    // The five normal() draws in one batch (Rng::normals: the same values). Their assignment is
+    // the one GCC gave the former `eta_v(S(rng.normal()), S(rng.normal()))`, which evaluates
+    // constructor arguments right to left: the second draw of a pair is element 0. (C++ leaves
+    // that order unspecified, so other compilers drew other winds; now it is written down.)
+    double z[5];
+    rng.normals(z, 5);
+    const S eta_u = static_cast<S>(z[0]);
+    const Vec2<S> eta_v(static_cast<S>(z[2]), static_cast<S>(z[1]));
+    const Vec2<S> eta_w(static_cast<S>(z[4]), static_cast<S>(z[3]));
 
     // Scale lengths and intensities at this altitude, each evaluated once (L_u = L_v, sigma_u = sigma_v).
     const S length_uv = length_u(alt);
