@@ -19,6 +19,7 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <vector>
 
 #include "helicontrol/core/math.hpp"
@@ -94,6 +95,7 @@ FlightMetrics<S> compute_metrics(const std::vector<LogRow<S>>& rows, const RunRe
   detail::SquaredErrorSums all, kept;
   double rate_sum[4] = {0.0, 0.0, 0.0, 0.0};
   std::int64_t rate_n = 0;
+  double min_tilt_cos = std::numeric_limits<double>::infinity();  // smallest cos(phi) cos(theta)
 
   for (std::size_t k = 0; k < rows.size(); ++k) {
     const LogRow<S>& row = rows[k];
@@ -110,11 +112,10 @@ FlightMetrics<S> compute_metrics(const std::vector<LogRow<S>>& rows, const RunRe
     all.add(e);
     if (!window.excludes(static_cast<double>(row.time))) kept.add(e);
 
-    // True tilt.
+    // True tilt: its cosine here, the arc cosine once after the loop.
     const double c = std::cos(static_cast<double>(x(PlantIndex::kEuler + 0))) *
                      std::cos(static_cast<double>(x(PlantIndex::kEuler + 1)));
-    const double tilt = std::acos(c > 1.0 ? 1.0 : (c < -1.0 ? -1.0 : c));
-    if (tilt > m.peak_tilt_rad) m.peak_tilt_rad = tilt;
+    if (c < min_tilt_cos) min_tilt_cos = c;  // false for NaN, which the per-row maximum skipped too
 
     // Saturation.
     bool saturated = false;
@@ -137,6 +138,9 @@ FlightMetrics<S> compute_metrics(const std::vector<LogRow<S>>& rows, const RunRe
     }
   }
 
+  // max over the rows of acos(clamp(c)) is acos(clamp(min c)): acos is decreasing. No finite
+  // row leaves min_tilt_cos at +inf, which clamps to 1: a peak of 0, as before any row.
+  m.peak_tilt_rad = std::acos(min_tilt_cos > 1.0 ? 1.0 : (min_tilt_cos < -1.0 ? -1.0 : min_tilt_cos));
   m.rmse_x = all.rms(0);
   m.rmse_y = all.rms(1);
   m.rmse_z = all.rms(2);

@@ -151,19 +151,22 @@ RunEnvelope run_envelope(const std::vector<LogRow<S>>& rows, const MetricsWindow
   double tail_sum = 0;
   int tail_n = 0;
   const double t_end = rows.empty() ? 0.0 : static_cast<double>(rows.back().time);
+  double min_tilt_cos = 1.0;  // smallest clamped cos(phi) cos(theta); 1: a tilt of 0
   for (const LogRow<S>& r : rows) {
     const double t = static_cast<double>(r.time);
     const Vec3<S> dp = r.state.template segment<3>(PlantIndex::kPosition) - r.reference.position;
     const double err = static_cast<double>(dp.norm());
     const double c = std::cos(static_cast<double>(r.state(PlantIndex::kEuler))) *
                      std::cos(static_cast<double>(r.state(PlantIndex::kEuler + 1)));
-    e.max_tilt_rad = std::max(e.max_tilt_rad, std::acos(std::min(1.0, std::max(-1.0, c))));
+    min_tilt_cos = std::min(min_tilt_cos, std::min(1.0, std::max(-1.0, c)));  // NaN clamps to -1
     if (t >= settle_time_s && !window.excludes(t)) e.max_position_error_m = std::max(e.max_position_error_m, err);
     if (t > t_end - 2.0 - 0.5 * static_cast<double>(control_period)) {
       tail_sum += err;
       ++tail_n;
     }
   }
+  // The largest per-row acos is the acos of the smallest clamped cosine (acos is decreasing).
+  e.max_tilt_rad = std::acos(min_tilt_cos);
   e.final_position_error_m = tail_n > 0 ? tail_sum / tail_n : 0.0;
   return e;
 }
