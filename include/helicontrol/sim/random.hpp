@@ -56,27 +56,9 @@ inline double frexp_bits(double x, int* e) noexcept {
   return m;
 }
 
-/// Natural logarithm of a finite x > 0 from basic IEEE-754 operations only.
-///
-/// x = m 2^e with m in [sqrt(1/2), sqrt(2)) (frexp_bits is exact); then
-/// ln m = 2 atanh(t) = 2 (t + t^3/3 + t^5/5 + ...), t = (m - 1)/(m + 1), |t| <= 0.1716, and the
-/// series is summed up to t^23 (remainder below 2^-53). Accuracy: a few ulp. Returns -inf for
-/// x == 0 and NaN for x < 0 or NaN (callers in this file never pass those).
-inline double portable_log(double x) noexcept {
-  if (!(x > 0.0)) {
-    return x == 0.0 ? -std::numeric_limits<double>::infinity()
-                    : std::numeric_limits<double>::quiet_NaN();
-  }
-  if (!(x < std::numeric_limits<double>::infinity())) return x;
-  int e = 0;
-  double m = frexp_bits(x, &e);  // x = m 2^e, m in [0.5, 1)
-  constexpr double kSqrtHalf = 0.70710678118654752440;
-  // m < sqrt(1/2): m *= 2 (exact), e -= 1. Written as selects, not as a branch: for the polar
-  // method's s the condition is true about 40 % of the time in no pattern a branch predictor
-  // could follow (m * 1.0 is m exactly, so the result is the same).
-  const bool low = m < kSqrtHalf;
-  m *= low ? 2.0 : 1.0;
-  e -= low ? 1 : 0;
+/// ln(m 2^e) for m in [sqrt(1/2), sqrt(2)) and de = e (an integer, as a double): the series of
+/// portable_log (see there), shared by portable_log and portable_log_normal.
+inline double log_of_reduced(double m, double de) noexcept {
   const double t = (m - 1.0) / (m + 1.0);
   const double t2 = t * t;
   // Horner form of 1 + t2/3 + t2^2/5 + ... + t2^11/23.
@@ -96,8 +78,56 @@ inline double portable_log(double x) noexcept {
   // and the remainder.
   constexpr double kLn2Hi = 6.93147180369123816490e-01;
   constexpr double kLn2Lo = 1.90821492927058770002e-10;
-  const double de = static_cast<double>(e);
   return de * kLn2Hi + (de * kLn2Lo + 2.0 * t * p);
+}
+
+/// Natural logarithm of a finite x > 0 from basic IEEE-754 operations only.
+///
+/// x = m 2^e with m in [sqrt(1/2), sqrt(2)) (frexp_bits is exact); then
+/// ln m = 2 atanh(t) = 2 (t + t^3/3 + t^5/5 + ...), t = (m - 1)/(m + 1), |t| <= 0.1716, and the
+/// series is summed up to t^23 (remainder below 2^-53). Accuracy: a few ulp. Returns -inf for
+/// x == 0 and NaN for x < 0 or NaN (callers in this file never pass those).
+inline double portable_log(double x) noexcept {
+  if (!(x > 0.0)) {
+    return x == 0.0 ? -std::numeric_limits<double>::infinity()
+                    : std::numeric_limits<double>::quiet_NaN();
+  }
+  if (!(x < std::numeric_limits<double>::infinity())) return x;
+  int e = 0;
+  double m = frexp_bits(x, &e);  // x = m 2^e, m in [0.5, 1)
+  constexpr double kSqrtHalf = 0.70710678118654752440;
+  if (m < kSqrtHalf) {
+    m *= 2.0;  // exact
+    e -= 1;
+  }
+  return log_of_reduced(m, static_cast<double>(e));
+}
+
+/// portable_log(x) for a positive, finite, normal x (no special case is checked), bit for bit,
+/// and without a branch. The polar method's s = a^2 + b^2 is always such a number: 0 < s < 1
+/// and s >= 2^-104 (a and b are multiples of 2^-52). (It relies on what GCC and Clang do and
+/// C++20 requires: a negative integer shifts arithmetically, unsigned to signed is modular.)
+///
+/// portable_log takes x = m 2^e with m in [0.5, 1) and doubles m (e - 1) when m < sqrt(1/2), a
+/// comparison that a branch predictor cannot learn for the polar method's s. Here the same m and
+/// e come from integer arithmetic on the bits u of x: u - bits(sqrt(1/2)) has e in its bits from
+/// 52 up (the subtraction borrows from the exponent exactly when the mantissa of x is below that
+/// of sqrt(1/2), i.e. when m would be doubled), and u - (e << 52) is then the bits of m.
+inline double portable_log_normal(double x) noexcept {
+  constexpr std::uint64_t kSqrtHalfBits = 0x3fe6a09e667f3bcdULL;  // bits of 0.70710678118654752440
+  std::uint64_t bits = 0;
+  std::memcpy(&bits, &x, sizeof bits);
+  const std::int64_t e = static_cast<std::int64_t>(bits - kSqrtHalfBits) >> 52;  // arithmetic shift
+  bits -= static_cast<std::uint64_t>(e) << 52;
+  double m = 0.0;
+  std::memcpy(&m, &bits, sizeof m);  // in [sqrt(1/2), sqrt(2))
+  // e as a double without an integer conversion (SSE2 has none for 64-bit integers, which would
+  // keep a loop over several x from vectorising): 1.5 2^52 + e, |e| < 2^51, is the double whose
+  // low mantissa bits hold e, and subtracting 1.5 2^52 leaves e exactly.
+  const std::uint64_t e_bits = 0x4338000000000000ULL + static_cast<std::uint64_t>(e);
+  double de = 0.0;
+  std::memcpy(&de, &e_bits, sizeof de);
+  return log_of_reduced(m, de - 6755399441055744.0);
 }
 
 }  // namespace detail
@@ -131,8 +161,18 @@ class Rng {
   /// 64-bit seed (for a fixed stream_id the map seed -> stream is one-to-one); distinct pairs give
   /// unrelated starting points in the 2^256 - 1 period, so streams do not overlap in practice.
   static Rng stream(std::uint64_t seed, std::uint64_t stream_id) noexcept {
+    return stream_with_key(seed, stream_key(stream_id));
+  }
+
+  /// The half of stream() that depends on the stream id alone: stream(seed, id) is
+  /// stream_with_key(seed, stream_key(id)). For a caller that opens streams of the same few ids
+  /// over and over (sim/sensors.hpp: four per tick) and computes their keys once.
+  static constexpr std::uint64_t stream_key(std::uint64_t stream_id) noexcept {
     constexpr std::uint64_t kStreamSalt = 0xd1b54a32d192ed03ULL;
-    return Rng(detail::splitmix64_mix(seed ^ detail::splitmix64_mix(stream_id + kStreamSalt)));
+    return detail::splitmix64_mix(stream_id + kStreamSalt);
+  }
+  static Rng stream_with_key(std::uint64_t seed, std::uint64_t key) noexcept {
+    return Rng(detail::splitmix64_mix(seed ^ key));
   }
 
   /// A child generator: draws one word w from this generator and returns stream(w, stream_id).
@@ -197,7 +237,11 @@ class Rng {
   }
 
   /// f = sqrt(-2 ln s / s) of the polar method, for 0 < s < 1.
-  static double polar_factor(double s) noexcept { return std::sqrt(-2.0 * detail::portable_log(s) / s); }
+  static double polar_factor(double s) noexcept { return std::sqrt(polar_factor_squared(s)); }
+
+  /// f^2 = -2 ln s / s (polar_factor before its square root). Apart so that a loop over several
+  /// s vectorises: the square root, a library call when it could set errno, would stop it.
+  static double polar_factor_squared(double s) noexcept { return -2.0 * detail::portable_log_normal(s) / s; }
 
   /// n standard normal deviates into out[0..n): the values of n successive normal() calls, bit
   /// for bit, and the same state afterwards (cache included). The rejection loops of all pairs

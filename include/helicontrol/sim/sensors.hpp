@@ -146,12 +146,20 @@ template <typename S> class Sensors {
     // overlaps them instead of restarting after each unpredictable rejection branch.
     Rng::PolarPoint q[kNumSensorGroups][kPairsPerGroup];
     double f[kNumSensorGroups][kPairsPerGroup];
+    double s[kNumSensorGroups * kPairsPerGroup], fs[kNumSensorGroups * kPairsPerGroup];
+    int n = 0;
     for (int g = 0; g < kNumSensorGroups; ++g) {
-      Rng stream = Rng::stream(base, static_cast<std::uint64_t>(g));
-      for (int j = 0; j < pairs_[g]; ++j) q[g][j] = stream.polar_point();
+      Rng stream = Rng::stream_with_key(base, stream_keys_[g]);  // Rng::stream(base, g)
+      for (int j = 0; j < pairs_[g]; ++j) {
+        q[g][j] = stream.polar_point();
+        s[n++] = q[g][j].s;
+      }
     }
+    for (int i = 0; i < n; ++i) fs[i] = Rng::polar_factor_squared(s[i]);  // flat: it vectorises
+    for (int i = 0; i < n; ++i) fs[i] = std::sqrt(fs[i]);
+    n = 0;
     for (int g = 0; g < kNumSensorGroups; ++g)
-      for (int j = 0; j < pairs_[g]; ++j) f[g][j] = Rng::polar_factor(q[g][j].s);
+      for (int j = 0; j < pairs_[g]; ++j) f[g][j] = fs[n++];
     const Vec3<S>* const x[kNumSensorGroups] = {&truth.position, &truth.velocity, &truth.euler, &truth.body_rate};
     Vec3<S>* const out[kNumSensorGroups] = {&last_.position, &last_.velocity, &last_.euler, &last_.body_rate};
     for (int g = 0; g < kNumSensorGroups; ++g) {
@@ -203,6 +211,7 @@ template <typename S> class Sensors {
     for (int g = 0; g < kNumSensorGroups; ++g) {
       walks_[static_cast<std::size_t>(g)] = !(p_.group(static_cast<SensorGroup>(g)).bias_walk_sigma.array() == S(0)).all();
       pairs_[g] = walks_[static_cast<std::size_t>(g)] ? 3 : 2;
+      stream_keys_[g] = Rng::stream_key(static_cast<std::uint64_t>(g));
     }
     reset();
   }
@@ -215,6 +224,8 @@ template <typename S> class Sensors {
     Vec3<S> m = x + cp.bias + st.walk + cp.noise_sigma.cwiseProduct(eta);
     if (g == SensorGroup::kEuler) m(2) = wrap_angle(m(2));  // psi wrapped to [-pi, pi)
     if (walks_[static_cast<std::size_t>(g)]) st.walk += sqrt_period_ * cp.bias_walk_sigma.cwiseProduct(zeta);
+
+    if (cp.delay_ticks == 0) return m;  // no delay: the ring would hand back m itself
 
     if (!st.primed) {
       for (auto& v : st.ring) v = m;
@@ -232,6 +243,7 @@ template <typename S> class Sensors {
   S sqrt_period_ = S(0);                                ///< sqrt(T), for the bias walk
   std::array<bool, kNumSensorGroups> walks_{};          ///< group g has a bias walk
   int pairs_[kNumSensorGroups] = {2, 2, 2, 2};           ///< polar pairs group g draws per sample
+  std::uint64_t stream_keys_[kNumSensorGroups] = {};     ///< Rng::stream_key(g)
   std::array<ChannelState, kNumSensorGroups> state_{};
   Measurement<S> last_;
   SensorStatus status_ = SensorStatus::kOk;
