@@ -239,8 +239,10 @@ template <typename S> class Plant {
     return held;
   }
 
-  /// dx = f(x) for the held command and wind; x and dx are 16 scalars in PlantIndex order.
-  void derivative_into(const S* x, const Held& held, S* dx) const noexcept {
+  /// dx = f(x) for the held command and wind; x and dx are 16 scalars in PlantIndex order, dx
+  /// overlapping neither x nor the plant. (__restrict, a GCC/Clang/MSVC extension, says so: the
+  /// compiler then need not reload x, held and the parameters after every store into dx.)
+  void derivative_into(const S* x, const Held& held, S* __restrict dx) const noexcept {
     using std::abs;
     using std::sqrt;
     const HelicopterParameters<S>& b = params_.body;
