@@ -136,8 +136,9 @@ template <typename S> SinCos<S> sincos_small(S x) noexcept {
 }
 
 /// sincos_small of two angles at once, a and b, each |.| <= kSmallAngleMax<S>: the same
-/// polynomials evaluated on a pair (two lanes of one SIMD register where the target has them),
-/// bit for bit the results of two sincos_small calls (tests/model/test_trig.cpp).
+/// polynomials evaluated on a pair (two lanes of one SSE2 register in double on x86-64; a float
+/// pair is evaluated lane by lane, no faster and no slower than two calls), bit for bit the
+/// results of two sincos_small calls (tests/model/test_trig.cpp).
 template <typename S> void sincos_small_pair(S a, S b, SinCos<S>* sa, SinCos<S>* sb) noexcept {
   if constexpr (trig_detail::kHasKernel<S>) {
     using Pair = Eigen::Array<S, 2, 1>;
