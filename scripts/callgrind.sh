@@ -5,6 +5,8 @@
 # the controller), which is the same in both runs. N is a multiple of the ring (1024 ticks), so
 # both runs cover whole laps of it. Then lists where the DI-ENMPC step's instructions go, function
 # by function, from the same two runs, with the calls per step of every function not inlined.
+# Also counts, the same way, one RK4 step of the truth plant (N steps) and one tick of the DI-ENMPC
+# 80 s flight (ticks 10000 to 20000 of it: sensors, reference, control, wind, 4 RK4 substeps).
 # Writes docs/performance/instructions.txt and docs/performance/callgrind_di_enmpc_{double,float}.txt.
 # Installs valgrind when missing.
 # Usage: scripts/callgrind.sh [build-dir] [N]
@@ -34,7 +36,8 @@ instructions() {
 
 result=$out/instructions.txt
 {
-  echo "# instructions per control step: (I(2N) - I(N)) / N under callgrind, N = $n (scripts/callgrind.sh)"
+  echo "# instructions per control step: (I(2N) - I(N)) / N under callgrind, N = $n (scripts/callgrind.sh);"
+  echo "# plant: per RK4 step of the truth plant (N = $n); tick: per tick of the DI-ENMPC 80 s flight (N = 10000)"
   echo "# machine: $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2- | sed 's/^ *//'); $(valgrind --version); $(g++ --version | head -1)"
   echo "# commit: $commit"
   printf "%-10s %-7s %14s %14s %12s\n" controller scalar "I(N)" "I(2N)" "per step"
@@ -46,6 +49,15 @@ for controller in di-enmpc enmpc dob-csmc; do
     awk -v c="$controller" -v s="$scalar" -v a="$i1" -v b="$i2" -v n="$n" \
       'BEGIN { printf "%-10s %-7s %14d %14d %12.1f\n", c, s, a, b, (b - a) / n }' >>"$result"
   done
+done
+# The simulator: one plant RK4 step (per step), one flight tick (per tick, over ticks 10000-20000).
+for what in plant tick; do
+  m=$n
+  [ "$what" = tick ] && m=10000
+  i1=$(instructions "$what" double "$m")
+  i2=$(instructions "$what" double $((2 * m)))
+  awk -v c="$what" -v a="$i1" -v b="$i2" -v n="$m" \
+    'BEGIN { printf "%-10s %-7s %14d %14d %12.1f\n", c, "double", a, b, (b - a) / n }' >>"$result"
 done
 awk '$1 == "di-enmpc" && $2 == "double" { printf "target di-enmpc double <= 700 instructions per step: %.1f, %s\n", $5, ($5 <= 700 ? "met" : "missed") }' \
   "$result" >>"$result"

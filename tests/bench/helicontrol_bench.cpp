@@ -8,13 +8,15 @@
 //                                                                        (Plant::integrate, in place)
 //   Sim/<part>/double (sim_bench.cpp)                                    wind, sensors, reference of one tick
 //   Flight/<controller>/80s                                              one whole 80 s paper flight
+//   Machine/Clock                                                        the core's clock while the suite runs
 // Every iteration takes the next tick of a ring recorded from the controller's own closed-loop
 // flight (flight_ring.hpp). Controllers are stepped through the Controller<S> interface with an
 // opaque pointer, as the simulator does (one indirect call; nothing is inlined into the loop).
 //
 // Counters: "accepted" = fraction of steps that were not rejected (a rejected measurement returns
 // early and would time the wrong path; it must be 1), "real_time_factor" = simulated seconds per
-// second of wall time (80 s flights), "diverged" = 1 if a flight diverged.
+// second of wall time (80 s flights), "diverged" = 1 if a flight diverged, "GHz" = the clock
+// measured by Machine/Clock.
 //
 // After the run a summary prints the medians (of the repetitions; the single run without
 // --benchmark_repetitions) of CPU and wall time, the ratios DI-ENMPC step / ENMPC step and the
@@ -159,6 +161,36 @@ void flight_benchmark(benchmark::State& state, ControllerKind kind, bool log) {
   state.counters["diverged"] = diverged;
 }
 
+/// The clock the core actually runs at (with boost; /proc/cpuinfo of a VM shows the nominal one):
+/// a chain of dependent one-cycle integer additions, 64 per iteration, so additions per second is
+/// cycles per second. scripts/ipc.sh turns the step times into cycles with it. Only where the
+/// chain can be written (x86-64, AArch64 with GCC or Clang); skipped elsewhere.
+void clock_benchmark(benchmark::State& state) {
+#if defined(__GNUC__) && (defined(__x86_64__) || defined(__aarch64__))
+  std::uint64_t x = 0;
+  for (auto _ : state) {
+    for (int i = 0; i < 8; ++i) {
+#if defined(__x86_64__)
+      asm volatile(
+          "add $1, %0\n\tadd $1, %0\n\tadd $1, %0\n\tadd $1, %0\n\t"
+          "add $1, %0\n\tadd $1, %0\n\tadd $1, %0\n\tadd $1, %0"
+          : "+r"(x));
+#else
+      asm volatile(
+          "add %0, %0, #1\n\tadd %0, %0, #1\n\tadd %0, %0, #1\n\tadd %0, %0, #1\n\t"
+          "add %0, %0, #1\n\tadd %0, %0, #1\n\tadd %0, %0, #1\n\tadd %0, %0, #1"
+          : "+r"(x));
+#endif
+    }
+  }
+  benchmark::DoNotOptimize(x);
+  state.counters["GHz"] =
+      benchmark::Counter(64e-9 * static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+#else
+  state.SkipWithError("no dependent-addition chain for this target");
+#endif
+}
+
 /// The console output, plus the medians collected for the summary.
 class SummaryReporter : public benchmark::ConsoleReporter {
  public:
@@ -173,9 +205,11 @@ class SummaryReporter : public benchmark::ConsoleReporter {
       if (median) medians_[name] = true;
       if (single && medians_.count(name)) continue;  // a median of that name wins
       const double scale = 1e9 / benchmark::GetTimeUnitMultiplier(run.time_unit);
-      Entry e{run.GetAdjustedRealTime() * scale, run.GetAdjustedCPUTime() * scale, -1.0};
+      Entry e{run.GetAdjustedRealTime() * scale, run.GetAdjustedCPUTime() * scale, -1.0, -1.0};
       auto rtf = run.counters.find("real_time_factor");
       if (rtf != run.counters.end()) e.rtf = rtf->second.value;
+      auto ghz = run.counters.find("GHz");
+      if (ghz != run.counters.end()) e.ghz = ghz->second.value;
       entries_[name] = e;
       if (median) has_median_ = true;
     }
@@ -197,6 +231,10 @@ class SummaryReporter : public benchmark::ConsoleReporter {
       out << line;
       if (e.rtf > 0) {
         std::snprintf(line, sizeof line, "   real-time factor %.0f", e.rtf);
+        out << line;
+      }
+      if (e.ghz > 0) {
+        std::snprintf(line, sizeof line, "   clock %.2f GHz", e.ghz);
         out << line;
       }
       out << '\n';
@@ -238,6 +276,7 @@ class SummaryReporter : public benchmark::ConsoleReporter {
     double wall;  ///< ns per iteration
     double cpu;   ///< ns per iteration
     double rtf;   ///< simulated seconds per CPU second, or -1
+    double ghz;   ///< measured clock (Machine/Clock), or -1
   };
   double get(const std::string& name) const {
     auto it = entries_.find(name);
@@ -270,6 +309,7 @@ void register_all() {
         ->Unit(benchmark::kMillisecond);
   benchmark::RegisterBenchmark("Flight/DiEnmpc/80s/log", flight_benchmark, ControllerKind::kDiEnmpc, true)
       ->Unit(benchmark::kMillisecond);
+  benchmark::RegisterBenchmark("Machine/Clock", clock_benchmark)->Unit(benchmark::kNanosecond);
 }
 
 }  // namespace
