@@ -15,7 +15,7 @@
 //
 // Counters: "accepted" = fraction of steps that were not rejected (a rejected measurement returns
 // early and would time the wrong path; it must be 1), "real_time_factor" = simulated seconds per
-// second of wall time (80 s flights), "diverged" = 1 if a flight diverged, "GHz" = the clock
+// CPU second (80 s flights), "diverged" = 1 if a flight diverged, "GHz" = the clock
 // measured by Machine/Clock.
 //
 // After the run a summary prints the medians (of the repetitions; the single run without

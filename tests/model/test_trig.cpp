@@ -1,12 +1,11 @@
-// core/trig.hpp: sincos_small and sincos against std::sin / std::cos over their whole ranges, in
-// double and float, with the worst error in ulps of the scalar (the figures of the file comment of
-// trig.hpp); the special values (NaN, +-Inf, -0, tiny, beyond the reduction bound).
+// core/trig.hpp: sincos_small and sincos against std::sin / std::cos across their ranges, in
+// double and float, held to 1 ulp (small range), 2 ulps (double) and 2.5 ulps (float); the special
+// values (NaN, +-Inf, -0, tiny, beyond the reduction bound). A subset of the full measurement
+// behind the figures of trig.hpp's file comment (scripts/trig_accuracy.sh): every binade of the
+// small range (log-spaced and strided bit patterns), and the reduction where it is hardest, at the
+// nearest representable numbers to every multiple of pi/2 within its bound.
 //
-// Oracles: std::sin / std::cos in long double (64-bit mantissa) for double, in double for float.
-// The error of a result is |result - reference| in ulps of the reference's binade at the scalar's
-// precision. Every binade of the small range is covered (log-spaced and strided bit patterns), and
-// the reduction is exercised where it is hardest: at the nearest representable numbers to every
-// multiple of pi/2 within its bound.
+// Oracles and ulps: support/trig_ulps.hpp, shared with that measurement.
 #include <cmath>
 #include <cstdint>
 #include <cstring>
@@ -16,52 +15,18 @@
 #include <gtest/gtest.h>
 
 #include "helicontrol/core/trig.hpp"
+#include "support/trig_ulps.hpp"
 
 namespace helicontrol {
 namespace {
 
-/// Ulps of S between got and the (more precise) reference ref.
-template <typename S> double ulps(S got, long double ref) {
-  constexpr int p = std::numeric_limits<S>::digits;
-  int e = 0;
-  std::frexp(std::fabs(ref), &e);  // |ref| in [2^(e-1), 2^e)
-  const long double min_ulp = std::ldexp(1.0L, std::numeric_limits<S>::min_exponent - p);
-  long double ulp = std::ldexp(1.0L, e - p);
-  if (!(ulp > min_ulp)) ulp = min_ulp;
-  return static_cast<double>(std::fabs(static_cast<long double>(got) - ref) / ulp);
-}
+using test::from_bits;
+using test::to_bits;
 
-long double ref_sin(double x) { return std::sin(static_cast<long double>(x)); }
-long double ref_cos(double x) { return std::cos(static_cast<long double>(x)); }
-long double ref_sin(float x) { return std::sin(static_cast<double>(x)); }
-long double ref_cos(float x) { return std::cos(static_cast<double>(x)); }
-
-/// Worst errors of a sincos function over a set of arguments.
-struct Worst {
-  double sin = 0, cos = 0;
-  double sin_at = 0, cos_at = 0;
-  template <typename S, typename F> void add(F&& f, S x) {
-    const SinCos<S> v = f(x);
-    const double es = ulps(v.s, ref_sin(x)), ec = ulps(v.c, ref_cos(x));
-    if (es > sin) { sin = es; sin_at = static_cast<double>(x); }
-    if (ec > cos) { cos = ec; cos_at = static_cast<double>(x); }
-    // Odd sine, even cosine, bit for bit.
-    const SinCos<S> m = f(-x);
-    ASSERT_EQ(m.s, -v.s) << x;
-    ASSERT_EQ(m.c, v.c) << x;
-  }
+/// test::WorstUlps, with the mirror check (odd sine, even cosine, bit for bit) as an assertion.
+struct Worst : test::WorstUlps {
+  template <typename S, typename F> void add(F&& f, S x) { ASSERT_TRUE(WorstUlps::add(f, x)) << x; }
 };
-
-template <typename S> S from_bits(std::uint32_t b) {
-  S x;
-  std::memcpy(&x, &b, sizeof x);
-  return x;
-}
-template <typename S> std::uint32_t to_bits(S x) {
-  std::uint32_t b;
-  std::memcpy(&b, &x, sizeof b);
-  return b;
-}
 
 const auto small_d = [](double x) { return sincos_small(x); };
 const auto full_d = [](double x) { return sincos(x); };

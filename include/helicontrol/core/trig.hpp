@@ -24,10 +24,12 @@
 // c1 + c2 + c3 negligible against r.
 //
 // Accuracy against std::sin / std::cos evaluated in long double (for double) or in double (for
-// float), worst case in ulps of the scalar, sine / cosine:
-//   double: sincos_small 0.82 / 0.97 on [-pi/4, pi/4];  sincos 1.48 / 1.50 on [-1e5, 1e5]
-//           (4 million random arguments of every binade, and the nearest doubles to every
-//           multiple of pi/2 within the bound, where the reduced argument is smallest)
+// float), worst case in ulps of the scalar, sine / cosine (scripts/trig_accuracy.sh, which writes
+// docs/performance/trig_accuracy.txt):
+//   double: sincos_small 0.84 / 0.98 on [-pi/4, pi/4];  sincos 1.53 / 1.53 on [-1e5, 1e5]
+//           (4 million seeded uniform arguments, five mantissas of every binade of the small
+//           range, and the nearest doubles to every multiple of pi/2 within the bound, where the
+//           reduced argument is smallest)
 //   float:  sincos_small 0.75 / 0.99 on [-pi/4, pi/4];  sincos 2.34 / 2.42 on [-400, 400]
 //           (every float of the range)
 // tests/model/test_trig.cpp repeats these measurements on a subset (every binade, every

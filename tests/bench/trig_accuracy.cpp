@@ -1,0 +1,98 @@
+// The full measurement behind the accuracy figures of core/trig.hpp's file comment
+// (scripts/trig_accuracy.sh writes docs/performance/trig_accuracy.txt): the worst error in ulps of
+// sincos_small and sincos against std::sin / std::cos (support/trig_ulps.hpp's oracles), on
+//   double sincos_small  4 million seeded uniform arguments of [0, pi/4] and five mantissas of
+//                        every binade down to the denormals;
+//   double sincos        4 million seeded uniform arguments of [0, 1e5], 1 million of [0, 8], and
+//                        the five doubles nearest to every multiple k pi/2 within the bound,
+//                        where the reduced argument is smallest;
+//   float sincos_small   every float of [0, pi/4];
+//   float sincos         every float of (pi/4, 400].
+// Negative arguments are covered by the mirror check: every f(-x) must be (-sin, cos) of f(x) bit
+// for bit. The whole run takes about two minutes on one core. Exit status 1 if any mirror check fails.
+//
+//   trig_accuracy
+#include <cmath>
+#include <cstdio>
+#include <random>
+
+#include "helicontrol/core/trig.hpp"
+#include "support/trig_ulps.hpp"
+
+namespace {
+
+using helicontrol::kSmallAngleMax;
+using helicontrol::test::from_bits;
+using helicontrol::test::to_bits;
+using helicontrol::test::WorstUlps;
+
+const auto small_d = [](double x) { return helicontrol::sincos_small(x); };
+const auto full_d = [](double x) { return helicontrol::sincos(x); };
+const auto small_f = [](float x) { return helicontrol::sincos_small(x); };
+const auto full_f = [](float x) { return helicontrol::sincos(x); };
+
+bool report(const char* what, const WorstUlps& w, int digits) {
+  std::printf("%-40s %12ld args   sin %.2f ulp (x = %.*g)   cos %.2f ulp (x = %.*g)", what, w.count, w.sin, digits,
+              w.sin_at, w.cos, digits, w.cos_at);
+  if (w.asymmetric > 0) std::printf("   NOT MIRRORED at %ld arguments (first x = %.*g)", w.asymmetric, digits, w.asymmetric_at);
+  std::printf("\n");
+  return w.asymmetric == 0;
+}
+
+WorstUlps double_small() {
+  WorstUlps w;
+  std::mt19937_64 rng(20261215);
+  std::uniform_real_distribution<double> u(0.0, kSmallAngleMax<double>);
+  for (int i = 0; i < 4000000; ++i) w.add(small_d, u(rng));
+  for (int e = -1074; e <= 0; ++e)
+    for (double m : {0.5, 0.5000000000000001, 0.61803398874989, 0.70710678118654, 0.9999999999999999}) {
+      const double x = std::ldexp(m, e);
+      if (x <= kSmallAngleMax<double>) w.add(small_d, x);
+    }
+  w.add(small_d, kSmallAngleMax<double>);
+  w.add(small_d, 0.0);
+  return w;
+}
+
+WorstUlps double_full() {
+  WorstUlps w;
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> u(0.0, 1e5);
+  for (int i = 0; i < 4000000; ++i) w.add(full_d, u(rng));
+  std::uniform_real_distribution<double> v(0.0, 8.0);
+  for (int i = 0; i < 1000000; ++i) w.add(full_d, v(rng));
+  const long double half_pi = 1.570796326794896619231321691639751442L;
+  for (long k = 1; k <= 63661; ++k) {
+    double x = static_cast<double>(static_cast<long double>(k) * half_pi);
+    for (int d = 0; d < 2; ++d) x = std::nextafter(x, 0.0);
+    for (int d = 0; d < 5; ++d, x = std::nextafter(x, 2e5))
+      if (x <= 1e5) w.add(full_d, x);
+  }
+  w.add(full_d, 1e5);
+  return w;
+}
+
+WorstUlps float_range(bool small, float lo, float hi) {
+  WorstUlps w;
+  const std::uint32_t end = to_bits(hi);
+  for (std::uint32_t b = to_bits(lo); b <= end; ++b) {
+    const float x = from_bits<float>(b);
+    if (small)
+      w.add(small_f, x);
+    else
+      w.add(full_f, x);
+  }
+  return w;
+}
+
+}  // namespace
+
+int main() {
+  bool ok = true;
+  ok &= report("double sincos_small on [-pi/4, pi/4]", double_small(), 17);
+  ok &= report("double sincos on [-1e5, 1e5]", double_full(), 17);
+  ok &= report("float sincos_small on [-pi/4, pi/4]", float_range(true, 0.0f, kSmallAngleMax<float>), 9);
+  ok &= report("float sincos on [-400, 400]",
+               float_range(false, std::nextafter(kSmallAngleMax<float>, 1.0f), 400.0f), 9);
+  return ok ? 0 : 1;
+}

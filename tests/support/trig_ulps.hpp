@@ -1,0 +1,75 @@
+// Error in ulps of core/trig.hpp's sincos against a more precise oracle, shared by the trig tests
+// (tests/model/test_trig.cpp, a subset with bounds) and the full measurement of the accuracy
+// figures of trig.hpp (tests/bench/trig_accuracy.cpp, scripts/trig_accuracy.sh).
+//
+// Oracles: std::sin / std::cos in long double (64-bit mantissa) for double, in double for float.
+// The error of a result is |result - reference| in ulps of the reference's binade at the scalar's
+// precision (the smallest normal's ulp below it).
+#pragma once
+
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <limits>
+
+#include "helicontrol/core/trig.hpp"
+
+namespace helicontrol::test {
+
+/// Ulps of S between got and the (more precise) reference ref.
+template <typename S> double ulps(S got, long double ref) {
+  constexpr int p = std::numeric_limits<S>::digits;
+  int e = 0;
+  std::frexp(std::fabs(ref), &e);  // |ref| in [2^(e-1), 2^e)
+  const long double min_ulp = std::ldexp(1.0L, std::numeric_limits<S>::min_exponent - p);
+  long double ulp = std::ldexp(1.0L, e - p);
+  if (!(ulp > min_ulp)) ulp = min_ulp;
+  return static_cast<double>(std::fabs(static_cast<long double>(got) - ref) / ulp);
+}
+
+inline long double ref_sin(double x) { return std::sin(static_cast<long double>(x)); }
+inline long double ref_cos(double x) { return std::cos(static_cast<long double>(x)); }
+inline long double ref_sin(float x) { return std::sin(static_cast<double>(x)); }
+inline long double ref_cos(float x) { return std::cos(static_cast<double>(x)); }
+
+/// Worst errors of a sincos function over a set of arguments, and where they occur.
+struct WorstUlps {
+  double sin = 0, cos = 0;
+  double sin_at = 0, cos_at = 0;
+  long count = 0;       ///< arguments measured
+  long asymmetric = 0;  ///< arguments where f(-x) is not exactly (-sin, cos) of f(x)
+  double asymmetric_at = 0;
+
+  /// Measures f(x) and checks that f(-x) is its mirror bit for bit (odd sine, even cosine).
+  /// Returns false when it is not.
+  template <typename S, typename F> bool add(F&& f, S x) {
+    const SinCos<S> v = f(x);
+    const double es = ulps(v.s, ref_sin(x)), ec = ulps(v.c, ref_cos(x));
+    if (es > sin) {
+      sin = es;
+      sin_at = static_cast<double>(x);
+    }
+    if (ec > cos) {
+      cos = ec;
+      cos_at = static_cast<double>(x);
+    }
+    ++count;
+    const SinCos<S> m = f(-x);
+    const bool mirrored = m.s == -v.s && m.c == v.c;
+    if (!mirrored && asymmetric++ == 0) asymmetric_at = static_cast<double>(x);
+    return mirrored;
+  }
+};
+
+template <typename S> S from_bits(std::uint32_t b) {
+  S x;
+  std::memcpy(&x, &b, sizeof x);
+  return x;
+}
+template <typename S> std::uint32_t to_bits(S x) {
+  std::uint32_t b;
+  std::memcpy(&b, &x, sizeof b);
+  return b;
+}
+
+}  // namespace helicontrol::test
