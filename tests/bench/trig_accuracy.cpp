@@ -44,11 +44,7 @@ WorstUlps double_small() {
   std::mt19937_64 rng(20261215);
   std::uniform_real_distribution<double> u(0.0, kSmallAngleMax<double>);
   for (int i = 0; i < 4000000; ++i) w.add(small_d, u(rng));
-  for (int e = -1074; e <= 0; ++e)
-    for (double m : {0.5, 0.5000000000000001, 0.61803398874989, 0.70710678118654, 0.9999999999999999}) {
-      const double x = std::ldexp(m, e);
-      if (x <= kSmallAngleMax<double>) w.add(small_d, x);
-    }
+  helicontrol::test::every_binade(kSmallAngleMax<double>, [&](double x) { w.add(small_d, x); });
   w.add(small_d, kSmallAngleMax<double>);
   w.add(small_d, 0.0);
   return w;
@@ -61,13 +57,7 @@ WorstUlps double_full() {
   for (int i = 0; i < 4000000; ++i) w.add(full_d, u(rng));
   std::uniform_real_distribution<double> v(0.0, 8.0);
   for (int i = 0; i < 1000000; ++i) w.add(full_d, v(rng));
-  const long double half_pi = 1.570796326794896619231321691639751442L;
-  for (long k = 1; k <= 63661; ++k) {
-    double x = static_cast<double>(static_cast<long double>(k) * half_pi);
-    for (int d = 0; d < 2; ++d) x = std::nextafter(x, 0.0);
-    for (int d = 0; d < 5; ++d, x = std::nextafter(x, 2e5))
-      if (x <= 1e5) w.add(full_d, x);
-  }
+  helicontrol::test::near_half_pi_multiples(1e5, [&](double x) { w.add(full_d, x); });
   w.add(full_d, 1e5);
   return w;
 }

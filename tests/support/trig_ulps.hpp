@@ -61,6 +61,28 @@ struct WorstUlps {
   }
 };
 
+/// Calls visit(x) for five mantissas of every binade of doubles in (0, max], down to the
+/// denormals.
+template <typename Visit> void every_binade(double max, Visit&& visit) {
+  for (int e = -1074; e <= 0; ++e)
+    for (double m : {0.5, 0.5000000000000001, 0.61803398874989, 0.70710678118654, 0.9999999999999999}) {
+      const double x = std::ldexp(m, e);
+      if (x <= max) visit(x);
+    }
+}
+
+/// Calls visit(x) for the five doubles nearest to every multiple k pi/2 (k >= 1) within (0, bound]:
+/// where the reduced argument of sincos is smallest and the reduction's error would show.
+template <typename Visit> void near_half_pi_multiples(double bound, Visit&& visit) {
+  const long double half_pi = 1.570796326794896619231321691639751442L;
+  for (long k = 1; static_cast<long double>(k) * half_pi <= static_cast<long double>(bound) + 1.0L; ++k) {
+    double x = static_cast<double>(static_cast<long double>(k) * half_pi);
+    for (int d = 0; d < 2; ++d) x = std::nextafter(x, 0.0);
+    for (int d = 0; d < 5; ++d, x = std::nextafter(x, 2.0 * bound))
+      if (x <= bound) visit(x);
+  }
+}
+
 template <typename S> S from_bits(std::uint32_t b) {
   S x;
   std::memcpy(&x, &b, sizeof x);
