@@ -14,7 +14,6 @@
 //   trig_accuracy
 #include <cmath>
 #include <cstdio>
-#include <random>
 
 #include "helicontrol/core/trig.hpp"
 #include "support/trig_ulps.hpp"
@@ -41,24 +40,13 @@ bool report(const char* what, const WorstUlps& w, int digits) {
 
 WorstUlps double_small() {
   WorstUlps w;
-  std::mt19937_64 rng(20261215);
-  std::uniform_real_distribution<double> u(0.0, kSmallAngleMax<double>);
-  for (int i = 0; i < 4000000; ++i) w.add(small_d, u(rng));
-  helicontrol::test::every_binade(kSmallAngleMax<double>, [&](double x) { w.add(small_d, x); });
-  w.add(small_d, kSmallAngleMax<double>);
-  w.add(small_d, 0.0);
+  helicontrol::test::double_small_arguments(4000000, [&](double x) { w.add(small_d, x); });
   return w;
 }
 
 WorstUlps double_full() {
   WorstUlps w;
-  std::mt19937_64 rng(7);
-  std::uniform_real_distribution<double> u(0.0, 1e5);
-  for (int i = 0; i < 4000000; ++i) w.add(full_d, u(rng));
-  std::uniform_real_distribution<double> v(0.0, 8.0);
-  for (int i = 0; i < 1000000; ++i) w.add(full_d, v(rng));
-  helicontrol::test::near_half_pi_multiples(1e5, [&](double x) { w.add(full_d, x); });
-  w.add(full_d, 1e5);
+  helicontrol::test::double_reduced_arguments(4000000, 1000000, [&](double x) { w.add(full_d, x); });
   return w;
 }
 

@@ -37,12 +37,7 @@ const auto full_f = [](float x) { return sincos(x); };
 
 TEST(TrigDouble, SmallRangeWithinOneUlp) {
   Worst w;
-  std::mt19937_64 rng(20261215);
-  std::uniform_real_distribution<double> u(0.0, kSmallAngleMax<double>);
-  for (int i = 0; i < 400000; ++i) w.add(small_d, u(rng));
-  test::every_binade(kSmallAngleMax<double>, [&](double x) { w.add(small_d, x); });
-  w.add(small_d, kSmallAngleMax<double>);
-  w.add(small_d, 0.0);
+  test::double_small_arguments(400000, [&](double x) { w.add(small_d, x); });
   EXPECT_LE(w.sin, 1.0) << "at " << w.sin_at;
   EXPECT_LE(w.cos, 1.0) << "at " << w.cos_at;
   std::printf("double sincos_small on [-pi/4, pi/4]: sin %.3f ulp (x = %.17g), cos %.3f ulp (x = %.17g)\n", w.sin,
@@ -51,13 +46,7 @@ TEST(TrigDouble, SmallRangeWithinOneUlp) {
 
 TEST(TrigDouble, ReducedRangeWithinTwoUlps) {
   Worst w;
-  std::mt19937_64 rng(7);
-  std::uniform_real_distribution<double> u(0.0, 1e5);
-  for (int i = 0; i < 400000; ++i) w.add(full_d, u(rng));
-  std::uniform_real_distribution<double> v(0.0, 8.0);
-  for (int i = 0; i < 200000; ++i) w.add(full_d, v(rng));
-  test::near_half_pi_multiples(1e5, [&](double x) { w.add(full_d, x); });
-  w.add(full_d, 1e5);
+  test::double_reduced_arguments(400000, 200000, [&](double x) { w.add(full_d, x); });
   EXPECT_LE(w.sin, 2.0) << "at " << w.sin_at;
   EXPECT_LE(w.cos, 2.0) << "at " << w.cos_at;
   std::printf("double sincos on [-1e5, 1e5]: sin %.3f ulp (x = %.17g), cos %.3f ulp (x = %.17g)\n", w.sin, w.sin_at,

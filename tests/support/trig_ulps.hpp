@@ -11,6 +11,7 @@
 #include <cstdint>
 #include <cstring>
 #include <limits>
+#include <random>
 
 #include "helicontrol/core/trig.hpp"
 
@@ -81,6 +82,30 @@ template <typename Visit> void near_half_pi_multiples(double bound, Visit&& visi
     for (int d = 0; d < 5; ++d, x = std::nextafter(x, 2.0 * bound))
       if (x <= bound) visit(x);
   }
+}
+
+/// The double arguments of sincos_small's measurement: n seeded uniform arguments of [0, pi/4],
+/// five mantissas of every binade, and both ends. The test takes fewer than the full measurement
+/// (scripts/trig_accuracy.sh), from the same seed.
+template <typename Visit> void double_small_arguments(int n, Visit&& visit) {
+  std::mt19937_64 rng(20261215);
+  std::uniform_real_distribution<double> u(0.0, kSmallAngleMax<double>);
+  for (int i = 0; i < n; ++i) visit(u(rng));
+  every_binade(kSmallAngleMax<double>, visit);
+  visit(kSmallAngleMax<double>);
+  visit(0.0);
+}
+
+/// The double arguments of sincos's measurement on [0, 1e5]: n_wide seeded uniform arguments of
+/// [0, 1e5], n_near of [0, 8], the nearest doubles to every multiple of pi/2, and the bound.
+template <typename Visit> void double_reduced_arguments(int n_wide, int n_near, Visit&& visit) {
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> u(0.0, 1e5);
+  for (int i = 0; i < n_wide; ++i) visit(u(rng));
+  std::uniform_real_distribution<double> v(0.0, 8.0);
+  for (int i = 0; i < n_near; ++i) visit(v(rng));
+  near_half_pi_multiples(1e5, visit);
+  visit(1e5);
 }
 
 template <typename S> S from_bits(std::uint32_t b) {
