@@ -1,14 +1,24 @@
 // heli-replay: drives the truth plant open loop from a CSV of inputs and writes the state log.
 // Formats: include/helicontrol/sim/replay.hpp and docs/simulation.md ("Replay").
-#include <fstream>
+//
+// Exit codes (docs/scenarios.md, "Exit codes"; not heli-sim's): 0 success, 1 bad input or a file
+// error (an input that cannot be read, an output that cannot be opened or written, also part way;
+// the message names the path and the reason), 2 the replay ended in an invalid plant state (the
+// states are written).
+#include <exception>
 #include <iostream>
+#include <sstream>
+#include <string>
 #include <vector>
 
 #include <CLI/CLI.hpp>
 
 #include "helicontrol/sim/replay.hpp"
+#include "tool/files.hpp"
 
-int main(int argc, char** argv) {
+namespace {
+
+int replay(int argc, char** argv) {
   using namespace helicontrol;
   CLI::App app{"Drive the helicontrol truth plant open loop from a CSV of inputs (time,T_m,T_t,a1s,b1s)"};
   std::string input_path, output_path;
@@ -27,11 +37,12 @@ int main(int argc, char** argv) {
   app.add_flag("--no-actuator-lag", no_lag, "apply the inputs directly (no servo or thrust lag)");
   CLI11_PARSE(app, argc, argv);
 
-  std::ifstream in(input_path);
-  if (!in) {
-    std::cerr << "heli-replay: cannot open " << input_path << "\n";
+  std::string text, reason;
+  if (!tool::read_text_file(input_path, &text, &reason)) {
+    std::cerr << "heli-replay: cannot read " << input_path << ": " << reason << "\n";
     return 1;
   }
+  std::istringstream in(text);
   std::vector<InputRecord<double>> inputs;
   if (const ConfigError e = parse_input_csv(in, &inputs); !e.ok()) {
     std::cerr << "heli-replay: " << e.message() << "\n";
@@ -57,13 +68,28 @@ int main(int argc, char** argv) {
     std::cerr << "heli-replay: the plant trim did not converge\n";
     return 1;
   }
-  std::ofstream out(output_path);
-  if (!out) {
-    std::cerr << "heli-replay: cannot write " << output_path << "\n";
+  // The file is opened before the replay and checked after it (a full disk shows at the flush).
+  PlantState<double> x;
+  std::string error;
+  const auto write = [&](std::ostream& out) { x = replay_open_loop(plant.value(), trim.state, inputs, options, out); };
+  if (!tool::write_file(output_path, write, &error)) {
+    std::cerr << "heli-replay: " << error << "\n";
     return 1;
   }
-  const PlantState<double> x = replay_open_loop(plant.value(), trim.state, inputs, options, out);
   std::cout << "heli-replay: " << inputs.size() << " input rows, " << (inputs.back().time - inputs.front().time)
             << " s; final position " << x.head<3>().transpose() << " m; wrote " << output_path << "\n";
   return plant.value().state_valid(x) ? 0 : 2;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  try {
+    return replay(argc, argv);
+  } catch (const std::exception& e) {
+    // The last resort: the failures above are reported where they happen; this keeps anything
+    // else (out of memory) from ending in std::terminate.
+    std::cerr << "heli-replay: " << e.what() << "\n";
+    return 1;
+  }
 }

@@ -10,12 +10,15 @@
 //   heli-sim merge --out DIR PART.json...                 (merges the shards of one campaign)
 //   heli-sim roa --out DIR [--threads N] [--no-plots] [--add CONTROLLER/PRESET]...
 //
-// Exit codes: 0 success, 1 a run diverged (run) or a write failed, 2 bad input.
+// Exit codes: 0 success, 1 the run diverged (run; its files are written), 2 bad input or a file
+// error: an input that cannot be read, an output directory that cannot be created or written, a
+// write that fails part way (docs/scenarios.md, "Exit codes"). Every message names the path and the
+// reason; the file access is tool/files.hpp's, which reports instead of throwing.
+#include <cerrno>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
-#include <fstream>
 #include <iostream>
 #include <string>
 #include <set>
@@ -24,6 +27,7 @@
 #include <CLI/CLI.hpp>
 
 #include "tool/campaigns.hpp"
+#include "tool/files.hpp"
 
 namespace {
 
@@ -36,10 +40,8 @@ int fail(const std::string& what) {
   return 2;
 }
 
-bool write_json(const fs::path& path, const nlohmann::json& j) {
-  std::ofstream o(path);
-  o << j.dump(2) << "\n";
-  return static_cast<bool>(o);
+bool write_json(const fs::path& path, const nlohmann::json& j, std::string* error) {
+  return write_file(path, j.dump(2) + "\n", error);
 }
 
 ScenarioFile builtin_scenario(const std::string& name) {
@@ -140,6 +142,11 @@ bool run_gnuplot(const fs::path& script) {
 
 int cmd_scenario(const std::string& name) {
   std::cout << scenario_to_json(builtin_scenario(name)).dump(2) << "\n";
+  // The standard output is this command's output file: a failed write there (a full disk behind a
+  // redirection) shows only at the flush.
+  errno = 0;
+  std::cout.flush();
+  if (!std::cout) return fail("cannot write the standard output: " + errno_reason(errno, "write error"));
   return 0;
 }
 
@@ -154,10 +161,10 @@ int cmd_run(const std::string& scenario_path, const std::string& controller, con
   if (!controller.empty()) section["name"] = controller;
   if (!preset.empty()) section["preset"] = preset;
   if (!gains_path.empty()) {
-    std::ifstream in(gains_path);
-    if (!in) return fail("cannot open " + gains_path);
+    std::string text, reason;
+    if (!read_text_file(gains_path, &text, &reason)) return fail("cannot read " + gains_path + ": " + reason);
     try {
-      section["gains"] = nlohmann::json::parse(in, nullptr, true, true);
+      section["gains"] = nlohmann::json::parse(text, nullptr, true, true);
     } catch (const nlohmann::json::parse_error& e) {
       return fail(gains_path + ": not valid JSON: " + e.what());
     }
@@ -167,18 +174,15 @@ int cmd_run(const std::string& scenario_path, const std::string& controller, con
   if (!controller_spec_from_json(section, "controller", &spec, &errors)) return fail("controller refused:\n" + errors.text());
   if (seed >= 0) f.scenario.seeds = {static_cast<std::uint64_t>(seed)};
   else f.scenario.seeds.resize(1);
-  fs::create_directories(out);
+  if (!prepare_output_directory(out, &error)) return fail(error);
   FlightLog<double> log(f.scenario.ticks());
   const std::vector<SeedResult> r = fly_set(f.scenario, spec.parameters, 1, &log, 0);
   if (!r[0].ok) return fail(r[0].error);
-  {
-    std::ofstream csv(fs::path(out) / "log.csv");
-    log.write_csv(csv);
-  }
+  if (!write_file(fs::path(out) / "log.csv", [&](std::ostream& o) { log.write_csv(o); }, &error)) return fail(error);
   nlohmann::json summary = summary_json(controller_name(spec.kind), spec.preset, r[0]);
   summary["scenario"] = f.name;
   summary["parameters"] = knobs_to_json(spec.parameters);
-  if (!write_json(fs::path(out) / "summary.json", summary)) return fail("cannot write " + out);
+  if (!write_json(fs::path(out) / "summary.json", summary, &error)) return fail(error);
   std::printf("%s [%s] on %s, seed %llu: RMSe %.4f (x %.4f y %.4f z %.4f psi %.4f)%s; wrote %s/log.csv, summary.json\n",
               controller_name(spec.kind), spec.preset.c_str(), f.name.c_str(),
               static_cast<unsigned long long>(r[0].seed), r[0].m.rmse_total, r[0].m.rmse_x, r[0].m.rmse_y,
@@ -190,7 +194,7 @@ int cmd_table1(const std::string& scenario_path, const std::string& out, int thr
   ScenarioFile f;
   std::string error;
   if (!load_or_builtin(scenario_path, "paper-benchmark", &f, &error)) return fail(error);
-  fs::create_directories(out);
+  if (!prepare_output_directory(out, &error)) return fail(error);
   std::vector<FlightLog<double>> logs;
   logs.reserve(3);
   const Table1 t = run_table1(f, threads, plots ? &logs : nullptr);
@@ -198,8 +202,8 @@ int cmd_table1(const std::string& scenario_path, const std::string& out, int thr
   std::printf("Table I on \"%s\" (%zu seeds, %.0f s each)\n\n%s\n", f.name.c_str(), f.scenario.seeds.size(),
               f.scenario.duration_s, md.c_str());
   std::printf("Paper (Table I): ENMPC 0.4982, DOB-CSMC 0.4338, DI-ENMPC 0.3494 (-29.87 %%, -19.46 %%)\n");
-  if (!write_json(fs::path(out) / "table1.json", t.json)) return fail("cannot write " + out + "/table1.json");
-  std::ofstream(fs::path(out) / "table1.md") << md;
+  if (!write_json(fs::path(out) / "table1.json", t.json, &error)) return fail(error);
+  if (!write_file(fs::path(out) / "table1.md", md, &error)) return fail(error);
   if (plots) {
     std::vector<std::pair<std::string, std::string>> files;
     int i = 0;
@@ -207,12 +211,12 @@ int cmd_table1(const std::string& scenario_path, const std::string& out, int thr
       if (r.gains != "tuned") continue;
       const fs::path csv = fs::path(out) / (std::string(controller_name(r.kind)) + "_tuned_seed" +
                                             std::to_string(f.scenario.seeds.front()) + ".csv");
-      std::ofstream o(csv);
-      logs[static_cast<std::size_t>(i++)].write_csv(o);
+      const FlightLog<double>& log = logs[static_cast<std::size_t>(i++)];
+      if (!write_file(csv, [&](std::ostream& o) { log.write_csv(o); }, &error)) return fail(error);
       files.emplace_back(std::string(controller_name(r.kind)) + " (tuned)", csv.string());
     }
     const fs::path script = fs::path(out) / "plots.gp";
-    std::ofstream(script) << plot_script(fs::path(out), files);
+    if (!write_file(script, plot_script(fs::path(out), files), &error)) return fail(error);
     if (run_gnuplot(script)) std::printf("wrote %s/{positions,attitudes,inputs}.png\n", out.c_str());
   }
   std::printf("wrote %s/table1.json and %s/table1.md\n", out.c_str(), out.c_str());
@@ -234,7 +238,9 @@ int cmd_tune(const std::string& scenario_path, const std::string& which, int bud
     kinds = {k};
   }
   if (!header.empty() && kinds.size() != 3) return fail("--write-header needs --controller all (one budget for all)");
-  fs::create_directories(out);
+  // Both outputs are checked before the tuning, which takes minutes to hours.
+  if (!prepare_output_directory(out, &error)) return fail(error);
+  if (!header.empty() && !check_output_file(header, &error)) return fail(error);
   std::vector<TuneResult> results;
   nlohmann::json record = {{"scenario", scenario_to_json(f)}, {"budget", budget}, {"controllers", nlohmann::json::array()}};
   // Multi-plant tuning (--plants corners): the tuning flight on its four corner plants, DI-ENMPC
@@ -259,12 +265,12 @@ int cmd_tune(const std::string& scenario_path, const std::string& which, int bud
                                      {"evaluations", t.evaluations},
                                      {"history", t.history}});
   }
-  if (!write_json(fs::path(out) / "tune.json", record)) return fail("cannot write " + out + "/tune.json");
+  if (!write_json(fs::path(out) / "tune.json", record, &error)) return fail(error);
   std::printf("wrote %s/tune.json\n", out.c_str());
   if (!header.empty()) {
-    const bool ok = corners ? write_robust_header(header, results, f.name, budget, aggregate, command)
-                            : write_tuned_header(header, results, f.name, budget, command);
-    if (!ok) return fail("cannot write " + header);
+    const bool ok = corners ? write_robust_header(header, results, f.name, budget, aggregate, command, &error)
+                            : write_tuned_header(header, results, f.name, budget, command, &error);
+    if (!ok) return fail(error);
     std::printf("wrote %s (rebuild to use the new \"%s\" presets)\n", header.c_str(), corners ? "robust" : "tuned");
   }
   return 0;
@@ -289,7 +295,8 @@ std::vector<std::string> ids_of(const std::vector<ControllerSet>& sets) {
   return ids;
 }
 
-/// Writes campaign.json (records and summary) and campaign.md; prints the table.
+/// Writes campaign.json (records and summary) and campaign.md into `out` (prepared by the caller);
+/// prints the table.
 int finish_campaign(const fs::path& out, const std::string& name, const nlohmann::json& header, nlohmann::json runs,
                     const std::vector<std::string>& ids) {
   std::sort(runs.begin(), runs.end(),
@@ -299,10 +306,10 @@ int finish_campaign(const fs::path& out, const std::string& name, const nlohmann
   j["controllers"] = ids;
   j["summary"] = summary;
   j["runs"] = runs;
-  fs::create_directories(out);
-  if (!write_json(out / "campaign.json", j)) return fail("cannot write " + (out / "campaign.json").string());
+  std::string error;
+  if (!write_json(out / "campaign.json", j, &error)) return fail(error);
   const std::string md = campaign_markdown(name, summary);
-  std::ofstream(out / "campaign.md") << md;
+  if (!write_file(out / "campaign.md", md, &error)) return fail(error);
   std::printf("%s\nwrote %s/campaign.json and campaign.md\n", md.c_str(), out.string().c_str());
   return 0;
 }
@@ -316,6 +323,8 @@ int cmd_campaign(const std::string& file, const std::string& out, int threads, c
   int shard = 0, count = 1;
   if (!shard_text.empty() && !parse_shard(shard_text, &shard, &count))
     return fail("--shard: \"" + shard_text + "\" is not i/n with 0 <= i < n");
+  std::string error;
+  if (!prepare_output_directory(out, &error)) return fail(error);  // before the flights
   const auto start = std::chrono::steady_clock::now();
   const nlohmann::json runs = run_campaign(f, threads, shard, count);
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -340,14 +349,19 @@ int cmd_merge(const std::vector<std::string>& parts, const std::string& out) {
   nlohmann::json header, runs = nlohmann::json::array();
   std::vector<std::string> ids;
   for (const std::string& p : parts) {
-    std::ifstream in(p);
-    if (!in) return fail("cannot open " + p);
+    std::string text, reason;
+    if (!read_text_file(p, &text, &reason)) return fail("cannot read " + p + ": " + reason);
     nlohmann::json j;
     try {
-      j = nlohmann::json::parse(in);
+      j = nlohmann::json::parse(text);
     } catch (const nlohmann::json::parse_error& e) {
       return fail(p + ": not valid JSON: " + e.what());
     }
+    // The shape read below; a part wrong deeper down (a run without an index) ends in main's
+    // last-resort message.
+    if (!j.is_object() || !j.contains("controllers") || !j["controllers"].is_array() || !j.contains("runs") ||
+        !j["runs"].is_array())
+      return fail(p + ": not a campaign.json: needs the arrays \"controllers\" and \"runs\"");
     nlohmann::json h = j;
     h.erase("runs");
     h.erase("summary");
@@ -364,12 +378,15 @@ int cmd_merge(const std::vector<std::string>& parts, const std::string& out) {
   for (const nlohmann::json& r : runs)
     if (!seen.insert(r["index"].get<int>()).second) return fail("run " + r["index"].dump() + " appears twice");
   header["shard"] = "merged";
+  std::string error;
+  if (!prepare_output_directory(out, &error)) return fail(error);
   return finish_campaign(out, header["name"].get<std::string>(), header, runs, ids);
 }
 
 /// Heat maps of the region-of-attraction grids: one PNG per grid, one panel per controller set
-/// (1 = converged, 0 = not).
-void roa_plots(const fs::path& dir, const nlohmann::json& grids) {
+/// (1 = converged, 0 = not). False with the path and the reason in *error if a data file or the
+/// script cannot be written (a missing gnuplot is not an error).
+bool roa_plots(const fs::path& dir, const nlohmann::json& grids, std::string* error) {
   std::string gp = "set terminal pngcairo size 1800,1000 noenhanced\nset palette defined (0 '#d7301f', 1 '#1a9850')\n"
                    "set cbrange [0:1]\nunset colorbox\n";
   for (const nlohmann::json& g : grids) {
@@ -379,9 +396,13 @@ void roa_plots(const fs::path& dir, const nlohmann::json& grids) {
           std::to_string((n + 1) / 2) + " title 'Region of attraction: " + name + " (green: converged)'\n";
     for (auto it = g["controllers"].begin(); it != g["controllers"].end(); ++it) {
       const fs::path data = dir / ("roa_" + name + "_" + std::string(it.key()).replace(it.key().find('/'), 1, "_") + ".dat");
-      std::ofstream d(data);
-      for (const nlohmann::json& c : it.value()["cells"])
-        d << c["x"].get<double>() << " " << c["y"].get<double>() << " " << (c["converged"].get<bool>() ? 1 : 0) << "\n";
+      const nlohmann::json& cells = it.value()["cells"];
+      const auto write_cells = [&](std::ostream& d) {
+        for (const nlohmann::json& c : cells)
+          d << c["x"].get<double>() << " " << c["y"].get<double>() << " " << (c["converged"].get<bool>() ? 1 : 0)
+            << "\n";
+      };
+      if (!write_file(data, write_cells, error)) return false;
       gp += "set title '" + it.key() + fmt(" (%.0f %%)", 100 * it.value()["converged_fraction"].get<double>()) +
             "'\nset xlabel '" + g["x_label"].get<std::string>() + "'\nset ylabel '" + g["y_label"].get<std::string>() +
             "'\nplot '" + data.string() + "' using 1:2:3 with points pt 5 ps 3 palette notitle\n";
@@ -389,8 +410,9 @@ void roa_plots(const fs::path& dir, const nlohmann::json& grids) {
     gp += "unset multiplot\n";
   }
   const fs::path script = dir / "roa.gp";
-  std::ofstream(script) << gp;
+  if (!write_file(script, gp, error)) return false;
   if (run_gnuplot(script)) std::printf("wrote %s/roa_*.png\n", dir.string().c_str());
+  return true;
 }
 
 int cmd_roa(const std::string& out, int threads, bool plots, const std::vector<std::string>& extra) {
@@ -405,8 +427,9 @@ int cmd_roa(const std::string& out, int threads, bool plots, const std::vector<s
     c.preset = id.substr(slash + 1);
     sets.push_back(c);
   }
+  std::string error;
+  if (!prepare_output_directory(out, &error)) return fail(error);  // before the sweeps
   const nlohmann::json grids = run_roa(sets, threads);
-  fs::create_directories(out);
   std::string md = "| grid | cells |";
   for (const ControllerSet& c : sets) md += " " + c.id() + " |";
   md += "\n|---|---|";
@@ -418,12 +441,12 @@ int cmd_roa(const std::string& out, int threads, bool plots, const std::vector<s
       md += fmt(" %.0f %% |", 100 * g["controllers"][c.id()]["converged_fraction"].get<double>());
     md += "\n";
   }
-  if (!write_json(fs::path(out) / "roa.json", {{"base", scenario_to_json(ScenarioFile{"roa-base", "", roa_base(), {}})},
-                                               {"grids", grids}}))
-    return fail("cannot write " + out + "/roa.json");
-  std::ofstream(fs::path(out) / "roa.md") << md;
+  const nlohmann::json record = {{"base", scenario_to_json(ScenarioFile{"roa-base", "", roa_base(), {}})},
+                                 {"grids", grids}};
+  if (!write_json(fs::path(out) / "roa.json", record, &error)) return fail(error);
+  if (!write_file(fs::path(out) / "roa.md", md, &error)) return fail(error);
   std::printf("Converged fraction per grid:\n\n%s\nwrote %s/roa.json and roa.md\n", md.c_str(), out.c_str());
-  if (plots) roa_plots(fs::path(out), grids);
+  if (plots && !roa_plots(fs::path(out), grids, &error)) return fail(error);
   return 0;
 }
 
@@ -500,14 +523,22 @@ int main(int argc, char** argv) {
   roa->add_option("--add", roa_extra, "further gain sets CONTROLLER/PRESET, e.g. di-enmpc/refined");
 
   CLI11_PARSE(app, argc, argv);
-  if (*campaign) return cmd_campaign(campaign_file, campaign_out, threads, shard, campaign_runs);
-  if (*merge) return cmd_merge(parts, merge_out);
-  if (*roa) return cmd_roa(roa_out, threads, !no_plots, roa_extra);
-  if (*scen) return cmd_scenario(name);
-  if (*run) return cmd_run(scenario, controller, preset, gains, seed, out);
-  if (*table1) return cmd_table1(scenario, t_out, threads, !no_plots);
-  std::string command = "heli-sim tune --budget " + std::to_string(budget) + " --out " + tune_out +
-                        " --write-header " + header + (scenario.empty() ? "" : " --scenario " + scenario) +
-                        (plants_mode == "corners" ? " --plants corners --aggregate " + aggregate : "");
-  return cmd_tune(scenario, which, budget, threads, tune_out, header, verbose, command, plants_mode, aggregate);
+  const std::string subcommand = app.get_subcommands().front()->get_name();
+  try {
+    if (*campaign) return cmd_campaign(campaign_file, campaign_out, threads, shard, campaign_runs);
+    if (*merge) return cmd_merge(parts, merge_out);
+    if (*roa) return cmd_roa(roa_out, threads, !no_plots, roa_extra);
+    if (*scen) return cmd_scenario(name);
+    if (*run) return cmd_run(scenario, controller, preset, gains, seed, out);
+    if (*table1) return cmd_table1(scenario, t_out, threads, !no_plots);
+    std::string command = "heli-sim tune --budget " + std::to_string(budget) + " --out " + tune_out +
+                          " --write-header " + header + (scenario.empty() ? "" : " --scenario " + scenario) +
+                          (plants_mode == "corners" ? " --plants corners --aggregate " + aggregate : "");
+    return cmd_tune(scenario, which, budget, threads, tune_out, header, verbose, command, plants_mode, aggregate);
+  } catch (const std::exception& e) {
+    // The last resort, not the error handling: the commands report their own failures with the path
+    // and the reason. This keeps whatever slips through (a merge part of the wrong shape, which
+    // nlohmann::json refuses with type_error; out of memory) from ending in std::terminate.
+    return fail(subcommand + ": " + e.what());
+  }
 }

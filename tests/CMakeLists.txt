@@ -39,6 +39,12 @@ endif()
 helicontrol_add_test_binary(test_control control)
 helicontrol_add_test_binary(test_estimate estimate)
 helicontrol_add_test_binary(test_tool tool)
+if(TARGET heli-sim)
+  # tool/test_cli_errors.cpp runs the built tools as subprocesses (their file and directory errors).
+  target_compile_definitions(test_tool PRIVATE HELICONTROL_HELI_SIM="$<TARGET_FILE:heli-sim>"
+                             HELICONTROL_HELI_REPLAY="$<TARGET_FILE:heli-replay>")
+  add_dependencies(test_tool heli-sim heli-replay)
+endif()
 helicontrol_add_test_binary(test_safety safety)
 # The Table I regression guard: the whole benchmark, so under its own label (ctest -L benchmark).
 helicontrol_add_test_binary(test_benchmark benchmark benchmark)

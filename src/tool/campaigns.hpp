@@ -19,6 +19,7 @@
 
 #include "helicontrol/sim/monte_carlo.hpp"
 #include "tool/benchmark.hpp"
+#include "tool/files.hpp"
 
 namespace helicontrol::tool {
 
@@ -55,14 +56,14 @@ struct CampaignFile {
 };
 
 inline bool load_campaign_file(const std::string& path, CampaignFile* out, JsonErrors* errors) {
-  std::ifstream in(path);
-  if (!in) {
-    errors->add(path, "cannot open the file");
+  std::string text, reason;
+  if (!read_text_file(path, &text, &reason)) {
+    errors->add(path, "cannot read the file: " + reason);
     return false;
   }
   nlohmann::json j;
   try {
-    j = nlohmann::json::parse(in, nullptr, true, true);
+    j = nlohmann::json::parse(text, nullptr, true, true);
   } catch (const nlohmann::json::parse_error& e) {
     errors->add(path, std::string("not valid JSON: ") + e.what());
     return false;
@@ -150,7 +151,8 @@ inline bool load_campaign_file(const std::string& path, CampaignFile* out, JsonE
 /// the thread, so that it can reuse its own buffers (a flight log) from item to item. Items are
 /// handed out in increasing order from a shared counter; which worker flies an item depends on
 /// timing, so fn's result must depend on i alone (it does for a campaign: run i draws everything
-/// from its own streams). Returns the number of workers used.
+/// from its own streams). Returns the number of workers used. An exception in fn stops the
+/// handing out and is rethrown here (benchmark.hpp WorkerFailure).
 template <typename Fn> int parallel_for_workers(int n, int threads, Fn&& fn) {
   threads = std::max(1, std::min(threads, n));
   if (threads == 1) {
@@ -158,13 +160,20 @@ template <typename Fn> int parallel_for_workers(int n, int threads, Fn&& fn) {
     return 1;
   }
   std::atomic<int> next{0};
+  WorkerFailure failure;
   std::vector<std::thread> pool;
   pool.reserve(static_cast<std::size_t>(threads));
   for (int t = 0; t < threads; ++t)
     pool.emplace_back([&, t] {
-      for (int i = next.fetch_add(1); i < n; i = next.fetch_add(1)) fn(i, t);
+      try {
+        for (int i = next.fetch_add(1); i < n; i = next.fetch_add(1)) fn(i, t);
+      } catch (...) {
+        next.store(n);
+        failure.keep(std::current_exception());
+      }
     });
   for (std::thread& th : pool) th.join();
+  failure.rethrow();
   return threads;
 }
 

@@ -1,0 +1,214 @@
+// The tools' file and directory errors (docs/scenarios.md, "Exit codes"): every command of heli-sim
+// and heli-replay, run as a subprocess with a bad path, ends with its documented exit code and a
+// message that names the path, never with std::terminate. The bad paths fail for root too (CI runs
+// as root, for whom mode bits do not make a directory unwritable): a path below a regular file,
+// an existing file as a directory, a directory as a file, /dev/full.
+//
+// Each case reaches its check within milliseconds: the output paths are checked before any flight,
+// and the inputs are the smallest that get there (the budgets and run counts bound the cost even
+// if a check were moved behind the computation).
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#include <gtest/gtest.h>
+
+#include "tool/files.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+
+struct Outcome {
+  int exit_code = -1;  // -1: killed by a signal (an abort)
+  std::string err;
+};
+
+class CliErrors : public ::testing::Test {
+ protected:
+  void SetUp() override {
+#ifndef HELICONTROL_HELI_SIM
+    GTEST_SKIP() << "the tools are not built (HELICONTROL_BUILD_TOOLS=OFF)";
+#endif
+    dir_ = fs::path(::testing::TempDir()) /
+           ("helicontrol_cli_errors_" + std::to_string(::getpid()) + "_" +
+            ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    std::error_code ec;
+    fs::remove_all(dir_, ec);
+    fs::create_directories(dir_);
+    file_ = dir_ / "a_file";
+    std::ofstream(file_) << "a regular file\n";
+  }
+  void TearDown() override {
+    std::error_code ec;
+    fs::remove_all(dir_, ec);
+  }
+
+  /// Runs `binary args` with the standard output to `out`; the exit code and the standard error.
+  Outcome run(const char* binary, const std::string& args, const std::string& out = "/dev/null") const {
+    const fs::path err = dir_ / "stderr.txt";
+    const std::string command = q(binary) + " " + args + " >" + out + " 2>" + q(err);
+    const int status = std::system(command.c_str());
+    std::ifstream in(err);
+    std::stringstream text;
+    text << in.rdbuf();
+    return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, text.str()};
+  }
+  Outcome sim(const std::string& args, const std::string& out = "/dev/null") const {
+#ifdef HELICONTROL_HELI_SIM
+    return run(HELICONTROL_HELI_SIM, args, out);
+#else
+    return {};
+#endif
+  }
+  Outcome replay(const std::string& args) const {
+#ifdef HELICONTROL_HELI_REPLAY
+    return run(HELICONTROL_HELI_REPLAY, args);
+#else
+    return {};
+#endif
+  }
+
+  /// The path in single quotes for the shell (the test's paths hold no quote).
+  static std::string q(const fs::path& p) { return "'" + p.string() + "'"; }
+
+  /// A scenario of 0.1 s: the cheapest flight that reaches the writes after it.
+  fs::path tiny_scenario() const {
+    const fs::path p = dir_ / "tiny.json";
+    std::ofstream(p) << R"({"base": "paper-benchmark", "duration_s": 0.1})";
+    return p;
+  }
+
+  fs::path dir_, file_;
+};
+
+const std::string kSource = HELICONTROL_SOURCE_DIR;
+
+/// The refusal: the documented exit code, the path in the message, no abort.
+void expect_refused(const Outcome& o, int exit_code, const fs::path& path) {
+  EXPECT_EQ(o.exit_code, exit_code) << o.err;
+  EXPECT_NE(o.err.find(path.string()), std::string::npos) << "the message does not name " << path << ":\n" << o.err;
+  EXPECT_EQ(o.err.find("terminate"), std::string::npos) << o.err;
+}
+
+TEST_F(CliErrors, RunRefusesAnOutThatIsAFile) {
+  const Outcome o = sim("run --scenario " + q(tiny_scenario()) + " --out " + q(file_));
+  expect_refused(o, 2, file_);
+  EXPECT_NE(o.err.find("not a directory"), std::string::npos) << o.err;
+}
+
+TEST_F(CliErrors, RunNamesAMissingScenario) {
+  const fs::path missing = dir_ / "missing.json";
+  const Outcome o = sim("run --scenario " + q(missing) + " --out " + q(dir_ / "out"));
+  expect_refused(o, 2, missing);
+  EXPECT_NE(o.err.find("No such file"), std::string::npos) << o.err;
+  EXPECT_FALSE(fs::exists(dir_ / "out"));  // the inputs are checked before the output directory is made
+}
+
+TEST_F(CliErrors, RunReportsALogItCannotWrite) {
+  // log.csv is a directory: the flight is fine, its first file cannot be written.
+  fs::create_directories(dir_ / "out" / "log.csv");
+  const Outcome o = sim("run --scenario " + q(tiny_scenario()) + " --out " + q(dir_ / "out"));
+  expect_refused(o, 2, dir_ / "out" / "log.csv");
+}
+
+TEST_F(CliErrors, Table1RefusesAnOutBelowAFile) {
+  const Outcome o = sim("table1 --scenario " + q(tiny_scenario()) + " --threads 1 --no-plots --out " + q(file_ / "sub"));
+  expect_refused(o, 2, file_ / "sub");
+}
+
+TEST_F(CliErrors, TuneChecksBothOutputsBeforeTuning) {
+  const std::string tune = "tune --scenario " + q(tiny_scenario()) + " --budget 2 --threads 1 ";
+  expect_refused(sim(tune + "--controller enmpc --out " + q(file_ / "sub")), 2, file_ / "sub");
+  // --write-header below a file: refused before the tuning, and tune.json is not written.
+  const Outcome o = sim(tune + "--out " + q(dir_ / "out") + " --write-header " + q(file_ / "presets.hpp"));
+  expect_refused(o, 2, file_ / "presets.hpp");
+  EXPECT_FALSE(fs::exists(dir_ / "out" / "tune.json"));
+}
+
+TEST_F(CliErrors, ScenarioReportsAFullStandardOutput) {
+  if (!fs::exists("/dev/full")) GTEST_SKIP() << "no /dev/full";
+  const Outcome o = sim("scenario --name tuning", "/dev/full");
+  EXPECT_EQ(o.exit_code, 2) << o.err;
+  EXPECT_NE(o.err.find("cannot write the standard output"), std::string::npos) << o.err;
+}
+
+TEST_F(CliErrors, CampaignNamesAMissingFileAndChecksItsOutBeforeFlying) {
+  const fs::path missing = dir_ / "missing.json";
+  expect_refused(sim("campaign --file " + q(missing) + " --out " + q(dir_ / "out")), 2, missing);
+  const std::string file = kSource + "/examples/campaigns/mc_hover_light.json";
+  expect_refused(sim("campaign --file " + q(file) + " --runs 1 --threads 1 --out " + q(file_ / "sub")), 2,
+                 file_ / "sub");
+}
+
+TEST_F(CliErrors, MergeNamesAMissingPartAndAnOutBelowAFile) {
+  const fs::path missing = dir_ / "missing.json";
+  expect_refused(sim("merge " + q(missing) + " --out " + q(dir_ / "out")), 2, missing);
+  expect_refused(sim("merge " + q(dir_) + " --out " + q(dir_ / "out")), 2, dir_);  // a directory as a part
+  const fs::path part = dir_ / "part.json";
+  std::ofstream(part) << R"({"name": "empty", "controllers": [], "runs": []})";
+  expect_refused(sim("merge " + q(part) + " --out " + q(file_ / "sub")), 2, file_ / "sub");
+}
+
+TEST_F(CliErrors, MergeOfAMalformedPartEndsInAMessageNotAnAbort) {
+  // A shape the merge does not check itself: main's last-resort catch reports it with the command.
+  const fs::path part = dir_ / "part.json";
+  std::ofstream(part) << R"({"name": "bad", "controllers": [3], "runs": []})";
+  const Outcome o = sim("merge " + q(part) + " --out " + q(dir_ / "out"));
+  EXPECT_EQ(o.exit_code, 2) << o.err;
+  EXPECT_EQ(o.err.rfind("heli-sim: merge: ", 0), 0u) << o.err;
+}
+
+TEST_F(CliErrors, RoaChecksItsOutBeforeTheSweeps) {
+  expect_refused(sim("roa --threads 1 --no-plots --out " + q(file_ / "sub")), 2, file_ / "sub");
+}
+
+TEST_F(CliErrors, ReplayNamesAMissingInputAndAFailedWrite) {
+  // heli-replay's own contract: 1 for bad input and file errors (2 is an invalid final state).
+  const fs::path missing = dir_ / "missing.csv";
+  expect_refused(replay("--inputs " + q(missing) + " --out " + q(dir_ / "states.csv")), 1, missing);
+  const fs::path inputs = dir_ / "inputs.csv";
+  std::ofstream(inputs) << "time,T_m,T_t,a1s,b1s\n0,10.8,0.8,0,0\n0.1,10.8,0.8,0,0\n";
+  expect_refused(replay("--inputs " + q(inputs) + " --out " + q(file_ / "states.csv")), 1, file_ / "states.csv");
+  if (!fs::exists("/dev/full")) GTEST_SKIP() << "no /dev/full";
+  // The write fails part way, at the flush: reported, not "wrote /dev/full".
+  const Outcome o = replay("--inputs " + q(inputs) + " --out /dev/full");
+  expect_refused(o, 1, "/dev/full");
+  EXPECT_NE(o.err.find("No space left"), std::string::npos) << o.err;
+}
+
+// The helpers themselves, in process.
+TEST(FileHelpers, ReportThePathAndTheReason) {
+  const fs::path dir = fs::path(::testing::TempDir()) / ("helicontrol_file_helpers_" + std::to_string(::getpid()));
+  std::error_code ec;
+  fs::remove_all(dir, ec);
+  std::string error;
+  ASSERT_TRUE(helicontrol::tool::prepare_output_directory((dir / "a" / "b").string(), &error)) << error;
+  EXPECT_TRUE(fs::is_directory(dir / "a" / "b"));
+  ASSERT_TRUE(helicontrol::tool::write_file(dir / "a" / "f.txt", "text\n", &error)) << error;
+  std::string text, reason;
+  ASSERT_TRUE(helicontrol::tool::read_text_file((dir / "a" / "f.txt").string(), &text, &reason)) << reason;
+  EXPECT_EQ(text, "text\n");
+
+  EXPECT_FALSE(helicontrol::tool::prepare_output_directory((dir / "a" / "f.txt" / "sub").string(), &error));
+  EXPECT_NE(error.find("f.txt/sub"), std::string::npos) << error;
+  EXPECT_FALSE(helicontrol::tool::write_file(dir / "a" / "b", "x", &error));  // a directory
+  EXPECT_NE(error.find("cannot write"), std::string::npos) << error;
+  EXPECT_FALSE(helicontrol::tool::check_output_file((dir / "nowhere" / "x.hpp").string(), &error));
+  EXPECT_NE(error.find("does not exist"), std::string::npos) << error;
+  EXPECT_TRUE(helicontrol::tool::check_output_file((dir / "a" / "new.hpp").string(), &error)) << error;
+  EXPECT_FALSE(fs::exists(dir / "a" / "new.hpp"));  // checked, not created
+  EXPECT_FALSE(helicontrol::tool::read_text_file((dir / "a").string(), &text, &reason));
+  if (fs::exists("/dev/full")) {
+    EXPECT_FALSE(helicontrol::tool::write_file("/dev/full", std::string(100000, 'x'), &error));
+    EXPECT_NE(error.find("/dev/full"), std::string::npos) << error;
+  }
+  fs::remove_all(dir, ec);
+}
+
+}  // namespace
