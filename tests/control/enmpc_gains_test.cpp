@@ -1,5 +1,6 @@
-// Tests of control/enmpc_gains.hpp (METHOD §5.1).
+// Tests of control/enmpc_gains.hpp (method.md §5.1).
 #include "helicontrol/control/enmpc_gains.hpp"
+#include "support/oracles.hpp"
 
 #include <gtest/gtest.h>
 
@@ -10,7 +11,7 @@
 #include <string>
 
 #include <Eigen/Cholesky>
-#include <Eigen/Eigenvalues>
+#include <Eigen/LU>
 #include <nlohmann/json.hpp>
 
 namespace helicontrol {
@@ -75,7 +76,7 @@ template <int Rho, int R> void check_against_literal_pi(double eps) {
   const Eigen::Matrix<double, kN, kN> P = enmpc_pi<kN>(eps);
   const Eigen::Matrix<double, R + 1, R + 1> P_bb = P.template bottomRightCorner<R + 1, R + 1>();
   const Eigen::Matrix<double, R + 1, Rho> P_ba = P.template bottomLeftCorner<R + 1, Rho>();
-  const Eigen::Matrix<double, R + 1, Rho> X = P_bb.fullPivLu().solve(P_ba);
+  const Eigen::MatrixXd X = test::full_pivot_solve(P_bb, P_ba);
   auto K = enmpc_gains<Rho, R>(eps);
   ASSERT_TRUE(K.ok());
   for (int i = 0; i < Rho; ++i)
@@ -145,8 +146,7 @@ template <int Rho, int R> double max_real_pole(double eps) {
   auto K = enmpc_gains<Rho, R>(eps);
   EXPECT_TRUE(K.ok());
   const Eigen::Matrix<double, Rho, Rho> A = enmpc_error_dynamics_matrix<Rho>(K.value());
-  const Eigen::EigenSolver<Eigen::Matrix<double, Rho, Rho>> es(A, false);
-  return es.eigenvalues().real().maxCoeff();
+  return test::eigenvalues(A).real().maxCoeff();
 }
 
 TEST(EnmpcGains, ClosedLoopPolynomialIsHurwitzUpToRelativeDegree4) {
@@ -172,17 +172,17 @@ TEST(EnmpcGains, CompanionMatrixRootsSolveThePolynomial) {
   auto K = enmpc_gains<4, 0>(1.0);
   ASSERT_TRUE(K.ok());
   const Eigen::Matrix4d A = enmpc_error_dynamics_matrix<4>(K.value());
-  const Eigen::EigenSolver<Eigen::Matrix4d> es(A, false);
+  const Eigen::VectorXcd ev = test::eigenvalues(A);
   for (int k = 0; k < 4; ++k) {
-    const std::complex<double> s = es.eigenvalues()(k);
+    const std::complex<double> s = ev(k);
     std::complex<double> p = std::pow(s, 4);
     for (int i = 0; i < 4; ++i) p += K.value()(i) * std::pow(s, i);
     EXPECT_LT(std::abs(p), 1e-9);
   }
-  // METHOD §6: poles for H = 1 s are -2.01 +- 1.07j and -0.24 +- 2.88j.
+  // method.md §6: poles for H = 1 s are -2.01 +- 1.07j and -0.24 +- 2.88j.
   int found = 0;
   for (int k = 0; k < 4; ++k) {
-    const std::complex<double> s = es.eigenvalues()(k);
+    const std::complex<double> s = ev(k);
     if (std::abs(s.real() + 2.01) < 0.01 && std::abs(std::abs(s.imag()) - 1.07) < 0.01) ++found;
     if (std::abs(s.real() + 0.24) < 0.01 && std::abs(std::abs(s.imag()) - 2.88) < 0.01) ++found;
   }
@@ -258,8 +258,7 @@ TEST(EnmpcLyapunovWeights, SymmetricPositiveDefinite) {
     EXPECT_EQ(P(0, 1), P(1, 0));
     const Eigen::LLT<Eigen::Matrix2d> llt(P);
     EXPECT_EQ(llt.info(), Eigen::Success);
-    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> es(P);
-    EXPECT_GT(es.eigenvalues().minCoeff(), 0.0);
+    EXPECT_GT(test::symmetric_eigenvalues(P).minCoeff(), 0.0);
     // The full 3x3 scaled Pi is a Gram matrix: positive definite too.
     EXPECT_EQ(Eigen::LLT<Eigen::Matrix3d>(w.value().Pi_scaled).info(), Eigen::Success);
   }
@@ -281,13 +280,12 @@ TEST(EnmpcLyapunovWeights, LyapunovDecreaseOfOptimalErrorDynamics) {
     const Eigen::Matrix2d A_s = S * A * S.inverse();
     const Eigen::Matrix2d Q = A_s.transpose() * w.value().P + w.value().P * A_s;
     EXPECT_LE((Q - Q_expected).cwiseAbs().maxCoeff(), 1e-12);
-    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> es(0.5 * (Q + Q.transpose()));
-    EXPECT_LT(es.eigenvalues().maxCoeff(), -0.09);  // -0.0946...
+    EXPECT_LT(test::symmetric_eigenvalues(0.5 * (Q + Q.transpose())).maxCoeff(), -0.09);  // -0.0946...
     // Same property in raw coordinates (a congruence): A' Pi_ee + Pi_ee A = S Q S.
     const Eigen::Matrix2d Pi_ee = enmpc_pi<3>(eps).topLeftCorner<2, 2>();
     const Eigen::Matrix2d Q_raw = A.transpose() * Pi_ee + Pi_ee * A;
     EXPECT_LE((Q_raw - S * Q * S).cwiseAbs().maxCoeff(), 1e-12 * std::max(1.0, Q_raw.cwiseAbs().maxCoeff()));
-    EXPECT_LT(Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>(Q_raw).eigenvalues().maxCoeff(), 0.0);
+    EXPECT_LT(test::symmetric_eigenvalues(Q_raw).maxCoeff(), 0.0);
   }
 }
 

@@ -1,4 +1,4 @@
-// The baselines of METHOD §6 (ENMPC with disturbance observers, DOB-CSMC): gains against the
+// The baselines of method.md §6 (ENMPC with disturbance observers, DOB-CSMC): gains against the
 // closed forms and the printed poles, the output derivatives against finite differences along
 // trajectories of the extended model, the decoupling and matched inversions, the DOB inside each
 // controller on the affine model with constant disturbances, closed-loop holds on the uncertain
@@ -10,13 +10,13 @@
 #include <string>
 #include <vector>
 
-#include <Eigen/Eigenvalues>
 #include <gtest/gtest.h>
 
 #include "helicontrol/control/dob_csmc.hpp"
 #include "helicontrol/control/enmpc_dob.hpp"
 #include "helicontrol/integrate/rk4.hpp"
 #include "helicontrol/sim/scenario_presets.hpp"
+#include "support/oracles.hpp"
 #include "support/test_support.hpp"
 
 namespace helicontrol {
@@ -25,13 +25,13 @@ namespace {
 using test::near_inf;
 using test::TestRandom;
 
-// ---- gains (METHOD §5.1, §6) -------------------------------------------------------------------
+// ---- gains (method.md §5.1, §6) -------------------------------------------------------------------
 
 std::vector<std::complex<double>> sorted_poles(const Vec4<double>& K) {
   const Mat4<double> A = enmpc_error_dynamics_matrix<4>(K);
-  Eigen::EigenSolver<Mat4<double>> es(A);
+  const Eigen::VectorXcd ev = test::eigenvalues(A);
   std::vector<std::complex<double>> p;
-  for (int i = 0; i < 4; ++i) p.push_back(es.eigenvalues()(i));
+  for (int i = 0; i < 4; ++i) p.push_back(ev(i));
   std::sort(p.begin(), p.end(), [](const std::complex<double>& a, const std::complex<double>& b) {
     return a.real() != b.real() ? a.real() < b.real() : a.imag() < b.imag();
   });
@@ -71,7 +71,7 @@ TEST(EnmpcBaselineGains, ControlOrderOneGivesTheMethodGainsAndIsBetterDamped) {
   EXPECT_GT(min_damping(r1), 2.0 * min_damping(r0));
 }
 
-// ---- output derivatives along trajectories of the extended model (METHOD §6) ------------------
+// ---- output derivatives along trajectories of the extended model (method.md §6) ------------------
 
 using Ext = Eigen::Matrix<double, 14, 1>;  // [p, v, η, η̇, ζ1, ζ2]
 
@@ -237,7 +237,7 @@ TEST(BaselineCore, SingularDecouplingAndRotationalMatricesAreRefused) {
   EXPECT_TRUE(near_inf(u_r, Vec3<double>(0.5, 0.1, 0.2), 0.0));
 }
 
-// ---- the DOB inside each controller (METHOD §6) -------------------------------------------------
+// ---- the DOB inside each controller (method.md §6) -------------------------------------------------
 
 /// The control model itself (affine translational and rotational dynamics) with constant
 /// disturbances d_p, d_η: the plant the DOB's assumptions hold for exactly.
@@ -727,7 +727,7 @@ TEST(BaselineDiagnostics, NamesAndCounts) {
   EXPECT_STREQ(c.diagnostic_name(16), "s_x");
   EXPECT_STREQ(c.diagnostic_name(19), "s_psi");
   EXPECT_STREQ(c.diagnostic_name(20), "");
-  // Initial values (METHOD §6): ζ1 = m g, ζ2 = 0, u_r = hover trim.
+  // Initial values (method.md §6): ζ1 = m g, ζ2 = 0, u_r = hover trim.
   auto fresh = DobCsmcController<double>::create(DobCsmcParameters<double>::paper()).value_or_throw();
   fresh.reset(Measurement<double>());
   EXPECT_DOUBLE_EQ(fresh.core().zeta1(), 1.10 * 9.81);

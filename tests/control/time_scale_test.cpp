@@ -1,5 +1,6 @@
-// Tests of control/time_scale.hpp (METHOD §5.5, eq. 26, Remarks 2 and 3).
+// Tests of control/time_scale.hpp (method.md §5.5, eq. 26, Remarks 2 and 3).
 #include "helicontrol/control/time_scale.hpp"
+#include "support/oracles.hpp"
 
 #include <gtest/gtest.h>
 
@@ -9,7 +10,6 @@
 #include <limits>
 #include <string>
 
-#include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
 
 namespace helicontrol {
@@ -74,7 +74,7 @@ TEST(TimeScale, PaperPresetTable) {
   for (const auto& e : r.entries)
     std::printf("| %s | %.4g | %.4g | %s |\n", e.name, e.value, e.bound, e.satisfied ? "yes" : "no (warning)");
 
-  // DI time constants at hover (METHOD §4 oracles), T = 1/250 s.
+  // DI time constants at hover (method.md §4 oracles), T = 1/250 s.
   Eigen::Matrix3d A_t;
   A_t << 0.0, 0.0, -9.81, 0.0, 9.81, 0.0, -0.909, 0.0, 0.0;
   const auto di_t = di_time_constants<double>(eps2_from_z_xy(0.1, 0.25), A_t).value_or_throw();
@@ -85,7 +85,7 @@ TEST(TimeScale, PaperPresetTable) {
               di_t.lambda(2), di_t.tau(0), di_t.tau(1), di_t.tau(2), di_t.euler_number(0.004));
   std::printf("| rotational | %.4g, %.4g, %.4g | %.4g, %.4g, %.4g | %.4g |\n", di_r.lambda(0), di_r.lambda(1),
               di_r.lambda(2), di_r.tau(0), di_r.tau(1), di_r.tau(2), di_r.euler_number(0.004));
-  EXPECT_NEAR(di_t.euler_number(0.004), 1.54, 0.005);      // METHOD §5.2: 1.54 at hover
+  EXPECT_NEAR(di_t.euler_number(0.004), 1.54, 0.005);      // method.md §5.2: 1.54 at hover
   EXPECT_NEAR(di_r.euler_number(0.004), 1425.0, 0.5 / 100 * 1425.0);  // ≈ 1425 (singular values rounded)
 }
 
@@ -194,7 +194,7 @@ TEST(DiTimeConstants, DiagonalJacobianClosedForm) {
 }
 
 TEST(DiTimeConstants, TranslationalHoverOracle) {
-  Eigen::Matrix3d A_t;  // dF_T/du_t at hover (METHOD §4)
+  Eigen::Matrix3d A_t;  // dF_T/du_t at hover (method.md §4)
   A_t << 0.0, 0.0, -9.81, 0.0, 9.81, 0.0, -0.909, 0.0, 0.0;
   const auto d = di_time_constants<double>(eps2_from_z_xy(0.1, 0.25), A_t).value_or_throw();
   EXPECT_NEAR(d.lambda(0), 0.909 * 0.909 / 0.1, 1e-12);
@@ -212,7 +212,7 @@ TEST(DiTimeConstants, GeneralJacobianMatchesEigenvalues) {
   const Eigen::Vector3d E(0.1, 0.3, 0.05);
   const auto d = di_time_constants<double>(E, A_u).value_or_throw();
   const Eigen::Matrix3d M = E.cwiseInverse().asDiagonal() * A_u.transpose() * A_u;
-  Eigen::Vector3d ev = Eigen::EigenSolver<Eigen::Matrix3d>(M, false).eigenvalues().real();
+  Eigen::Vector3d ev = test::eigenvalues(M).real();
   std::sort(ev.data(), ev.data() + 3);
   for (int i = 0; i < 3; ++i) {
     EXPECT_NEAR(d.lambda(i), ev(i), 1e-9 * ev(2));

@@ -1,4 +1,4 @@
-// Disturbance observer of the baselines (METHOD §6): for a constant disturbance the estimate obeys
+// Disturbance observer of the baselines (method.md §6): for a constant disturbance the estimate obeys
 // d/dt d̂ = L (d − d̂), i.e. d̂ = d (1 − e^{−L t}); forward Euler at T gives exactly
 // d̂_k = d (1 − (1 − L T)^k) when the plant's increment over a tick is T (f_k + d). Validation
 // messages, non-finite inputs, attitudes outside the domain, float instantiation.
@@ -78,7 +78,7 @@ TEST(DisturbanceObserver, RotationalFollowsTheFirstOrderLawAtABalancedState) {
   Vec3<double> a_R;
   Mat3<double> B_R;
   ASSERT_EQ(affine_rotational_model(p, make_rotational_state(eta, eta_dot), T_m, &a_R, &B_R), ModelStatus::kOk);
-  const Vec3<double> u_r = B_R.partialPivLu().solve(-d - a_R);
+  const Vec3<double> u_r = lu_solve(B_R, Vec3<double>(-d - a_R));
   ASSERT_EQ(dob.reset(Vec3<double>::Zero(), eta_dot), ModelStatus::kOk);
   const double L = Params::nominal().L_eta;
   double max_dev_exact = 0.0, max_dev_exp = 0.0;
@@ -118,7 +118,7 @@ TEST(DisturbanceObserver, RotationalConvergesWhileManoeuvring) {
     Vec3<double> a_R;
     Mat3<double> B_R;
     ASSERT_EQ(affine_rotational_model(p, make_rotational_state(eta, eta_dot), T_m, &a_R, &B_R), ModelStatus::kOk);
-    const Vec3<double> u_r = B_R.partialPivLu().solve(-25.0 * (eta - r) - 10.0 * eta_dot - a_R);
+    const Vec3<double> u_r = lu_solve(B_R, Vec3<double>(-25.0 * (eta - r) - 10.0 * eta_dot - a_R));
     ASSERT_EQ(dob.step(p, Vec3<double>::Zero(), eta, eta_dot, T_m, u_r), ModelStatus::kOk);
     auto f = [&](double, const Vec6<double>& s) {
       Vec3<double> aR;

@@ -1,4 +1,4 @@
-// Extended high-gain observer (METHOD §5.3, eqs. 12–14, 16, 34, 37): convergence of σ̂ to a
+// Extended high-gain observer (method.md §5.3, eqs. 12–14, 16, 34, 37): convergence of σ̂ to a
 // constant injected disturbance on the model's double integrators (discrete form at T = 1/250 s,
 // continuous form integrated with rk4_step), the construction rules (Routh–Hurwitz, discrete
 // stability with real and complex roots), saturation (16) and its policy, the handling of
@@ -25,8 +25,8 @@ using test::near_inf;
 using P = HelicopterParameters<double>;
 using Gains = EhgoGains<double>;
 
-constexpr double kT = 1.0 / 250.0;  // sampling period (METHOD §5.6)
-constexpr int kSubsteps = 4;        // plant RK4 substeps per tick (METHOD §3)
+constexpr double kT = 1.0 / 250.0;  // sampling period (method.md §5.6)
+constexpr int kSubsteps = 4;        // plant RK4 substeps per tick (method.md §3)
 const double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 bool contains(const ConfigError& e, const std::string& s) {
@@ -77,7 +77,7 @@ TranslationalRun run_translational_discrete(const EhgoGains<S>& gains, const Vec
     const Vec3<double> a_des = -1.0 * (x.head<3>() - p_r) - 2.0 * (x.tail<3>() - v_r);
     Vec3<double> u_t;
     EXPECT_EQ(invert_translational(p, psi, a_des, &u_t), ModelStatus::kOk);
-    // EHGO step with y_k and the input applied over [kT, (k+1)T) (METHOD §5.2, one tick).
+    // EHGO step with y_k and the input applied over [kT, (k+1)T) (method.md §5.2, one tick).
     EXPECT_EQ(obs.step(ps, x.tail<3>().cast<S>(), Vec3<S>::Zero(), Vec3<S>(S(0), S(0), S(psi)), u_t.cast<S>(),
                        Vec3<S>(S(0.8), S(0), S(0)), S(psi)),
               ModelStatus::kOk);
@@ -96,7 +96,7 @@ TranslationalRun run_translational_discrete(const EhgoGains<S>& gains, const Vec
 }
 
 /// Rotational truth Θ̈ = F_R(Θ, u_r, T_m) + σ_Θ with the exact model function, u_r from the
-/// affine model (METHOD §6) tracking slow sinusoids, held over each tick, plant by RK4; the
+/// affine model (method.md §6) tracking slow sinusoids, held over each tick, plant by RK4; the
 /// measured Euler rates go through ω = W η̇ and measured_euler_rates.
 struct RotationalRun {
   Convergence conv;
@@ -133,7 +133,7 @@ RotationalRun run_rotational_discrete(const EhgoGains<S>& gains, const Vec3<doub
     Vec3<double> a_R;
     Mat3<double> B_R;
     EXPECT_EQ(affine_rotational_model(p, make_rotational_state(eta, eta_dot), T_m, &a_R, &B_R), ModelStatus::kOk);
-    const Vec3<double> u_r = B_R.partialPivLu().solve(eta_ddot_des - a_R);
+    const Vec3<double> u_r = lu_solve(B_R, Vec3<double>(eta_ddot_des - a_R));
     measure_rates(&rates);
     const ModelStatus s = obs.step(ps, Vec3<S>::Zero(), rates, eta.cast<S>(), Vec3<S>(S(T_m), S(0), S(0)),
                                    u_r.cast<S>(), S(eta(2)));
@@ -230,7 +230,7 @@ TEST(HighGainObserverDiscrete, ErrorDynamicsMatchTheCompanionMatrix) {
     EXPECT_NEAR(-obs.velocity_hat()(0), z(0), 1e-14);
     EXPECT_NEAR(-obs.sigma_chi_hat()(0), z(1), 1e-12);
   }
-  // The eigenvalues of M are 1 + (T/eps4) lambda_i (the stability rule of METHOD §5.3).
+  // The eigenvalues of M are 1 + (T/eps4) lambda_i (the stability rule of method.md §5.3).
   const Eigen::Vector2cd ev = M.eigenvalues();
   const double disc = std::sqrt(g.h1(0) * g.h1(0) - 4.0 * g.h2(0));
   const double r = kT / g.eps4;
@@ -301,7 +301,7 @@ Convergence run_rotational_continuous(const Gains& gains, const Vec3<double>& si
     Vec3<double> a_R;
     Mat3<double> B_R;
     EXPECT_EQ(affine_rotational_model(p, make_rotational_state(eta, eta_dot), T_m, &a_R, &B_R), ModelStatus::kOk);
-    const Vec3<double> u_r = B_R.partialPivLu().solve(eta_ddot_des - a_R);
+    const Vec3<double> u_r = lu_solve(B_R, Vec3<double>(eta_ddot_des - a_R));
     auto f = [&](double, const Stacked& s) {
       Vec3<double> F_R, F_R_hat;
       const RotationalState<double> Theta = make_rotational_state(Vec3<double>(s.segment<3>(0)),

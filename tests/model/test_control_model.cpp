@@ -1,5 +1,5 @@
-// Control model (METHOD §2): reference vectors from an independent implementation, closed-form
-// Jacobians against central differences and Eigen's AutoDiff, the METHOD §4 oracles, the
+// Control model (method.md §2): reference vectors from an independent implementation, closed-form
+// Jacobians against central differences and Eigen's AutoDiff, the method.md §4 oracles, the
 // determinant of dF_T/du_t, the exact inverse of F_T, and domain handling.
 #include <cmath>
 #include <limits>
@@ -10,6 +10,7 @@
 
 #include "helicontrol/core/numeric_diff.hpp"
 #include "helicontrol/model/control_model.hpp"
+#include "support/oracles.hpp"
 #include "support/test_support.hpp"
 
 namespace helicontrol {
@@ -62,7 +63,7 @@ TEST(ModelVectors, HoverTrimMatchesTheReference) {
   EXPECT_TRUE(near_inf(trim.u_r, from_json<Vec3<double>>(j.at("hover_trim_nominal").at("u_r")), 1e-9));
 }
 
-// ---- METHOD §4 oracles ------------------------------------------------------------------------
+// ---- method.md §4 oracles ------------------------------------------------------------------------
 
 TEST(ModelOracles, HoverThrustTrimAndJacobians) {
   const P p = P::nominal();
@@ -78,7 +79,7 @@ TEST(ModelOracles, HoverThrustTrimAndJacobians) {
   ASSERT_EQ(rotational_dynamics(p, RotationalState<double>(RotationalState<double>::Zero()), trim.u_r, trim.T_m, &F_R, &dFR),
             ModelStatus::kOk);
   EXPECT_LT(F_R.lpNorm<Eigen::Infinity>(), 1e-12);  // the exact trim zeroes F_R at rest
-  const Vec3<double> sv = Eigen::JacobiSVD<Mat3<double>>(dFR).singularValues();
+  const Eigen::VectorXd sv = test::singular_values(dFR);
   EXPECT_NEAR(sv(0), 189, 1.0);
   EXPECT_NEAR(sv(1), 51, 1.0);
   EXPECT_NEAR(sv(2), 23, 1.0);

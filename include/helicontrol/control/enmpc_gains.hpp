@@ -1,4 +1,4 @@
-// Explicit NMPC gains (METHOD §5.1; the paper's eqs. (6), (10)) and the Lyapunov weights of (27).
+// Explicit NMPC gains (method.md §5.1; the paper's eqs. (6), (10)) and the Lyapunov weights of (27).
 //
 // Chen–Ballance–Gawthrop explicit NMPC: the tracking cost over a horizon ε,
 //
@@ -6,12 +6,12 @@
 //
 // becomes the quadratic form  J = Eᵀ Π E  in E = [e, ė, …, e^(n−1)] with
 //
-//     Π_ij = ε^(i+j+1) / ((i+j+1) i! j!),   i, j = 0..n−1                      (METHOD §5.1)
+//     Π_ij = ε^(i+j+1) / ((i+j+1) i! j!),   i, j = 0..n−1                      (method.md §5.1)
 //
 // (ρ is the relative degree, r the control order). Minimising over the "free" derivatives
 // e^(ρ)..e^(n−1) gives e^(ρ) = −Σ_{i=0}^{ρ−1} K_i e^(i) with
 //
-//     K = first row of (Π[ρ:n, ρ:n])⁻¹ Π[ρ:n, 0:ρ]                                 (METHOD §5.1)
+//     K = first row of (Π[ρ:n, ρ:n])⁻¹ Π[ρ:n, 0:ρ]                                 (method.md §5.1)
 //
 // How the gains are computed here (and why in double):
 //   Π = ε D H D with D = diag(ε^0, …, ε^(n−1)) and the ε-free matrix H_ij = 1/((i+j+1) i! j!).
@@ -19,8 +19,8 @@
 //
 //       K_j = c_j ε^(j−ρ),   c = first row of (H[ρ:n, ρ:n])⁻¹ H[ρ:n, 0:ρ],
 //
-//   i.e. exactly the closed forms of METHOD §5.1 (ρ = 2, r = 0: c = [10/3, 5/2]). The constants c
-//   are derived from H by an LU solve in double precision, then scaled by ε^(j−ρ) in double and
+//   i.e. exactly the closed forms of method.md §5.1 (ρ = 2, r = 0: c = [10/3, 5/2]). The constants c
+//   are derived from H by an LU solve in double precision (core/small_lu.hpp), then scaled by ε^(j−ρ) in double and
 //   cast to S. Solving with Π itself would mix entries from ε to ε^(2n−1) (a ratio of 1e-10 for
 //   ε = 0.1, n = 6), which in float leaves no significant digit; the D-scaling removes that part
 //   of the conditioning exactly and double keeps the remaining (Hilbert-like) conditioning of H
@@ -30,16 +30,17 @@
 // has roots in the right half plane; checked by tests), the classic limit of this design.
 #pragma once
 
+#include <array>
 #include <cmath>
 #include <complex>
 #include <cstdio>
 #include <limits>
 
 #include <Eigen/Core>
-#include <Eigen/Eigenvalues>
-#include <Eigen/LU>
 
 #include "helicontrol/core/config_error.hpp"
+#include "helicontrol/core/polynomial.hpp"
+#include "helicontrol/core/small_lu.hpp"
 #include "helicontrol/core/types.hpp"
 
 namespace helicontrol {
@@ -73,7 +74,7 @@ template <int N> Eigen::Matrix<double, N, N> unit_pi() noexcept {
 
 }  // namespace enmpc_detail
 
-/// Π of METHOD §5.1 for horizon `eps` (s): Π_ij = ε^(i+j+1) / ((i+j+1) i! j!), i, j = 0..N−1.
+/// Π of method.md §5.1 for horizon `eps` (s): Π_ij = ε^(i+j+1) / ((i+j+1) i! j!), i, j = 0..N−1.
 /// N = ρ + r + 1. No validation (ε ≤ 0 gives a meaningless but finite matrix).
 template <int N, typename S> Eigen::Matrix<S, N, N> enmpc_pi(S eps) noexcept {
   static_assert(N >= 1 && N <= kEnmpcMaxOrder, "enmpc_pi: N must lie in [1, kEnmpcMaxOrder]");
@@ -85,7 +86,7 @@ template <int N, typename S> Eigen::Matrix<S, N, N> enmpc_pi(S eps) noexcept {
   return P.template cast<S>();
 }
 
-/// The ε-independent constants c_j of K_j = c_j ε^(j−ρ) (METHOD §5.1), derived as the first row
+/// The ε-independent constants c_j of K_j = c_j ε^(j−ρ) (method.md §5.1), derived as the first row
 /// of (H[ρ:n, ρ:n])⁻¹ H[ρ:n, 0:ρ] with H = Π at ε = 1. Double precision.
 /// ρ = 2, r = 0: [10/3, 5/2];  ρ = 4, r = 0: [216/5, 36, 108/7, 9/2];
 /// ρ = 2, r = 1: [15, 6];      ρ = 4, r = 1: [360, 1440/7, 405/7, 10].
@@ -99,7 +100,7 @@ template <int Rho, int R = 0> Eigen::Matrix<double, Rho, 1> enmpc_gain_coefficie
   const Eigen::Matrix<double, kB, kB> H_bb = H.template bottomRightCorner<kB, kB>();
   const Eigen::Matrix<double, kB, Rho> H_ba = H.template bottomLeftCorner<kB, Rho>();
   // H_bb is a positive definite Gram matrix (of the monomials τ^i/i! on [0, 1]): LU is safe.
-  const Eigen::Matrix<double, kB, Rho> X = H_bb.partialPivLu().solve(H_ba);
+  const Eigen::Matrix<double, kB, Rho> X = SmallLu<double, kB>(H_bb).solve_columns(H_ba);
   return X.row(0).transpose();
 }
 
@@ -111,7 +112,7 @@ template <typename S> ConfigError validate_enmpc_horizon(S eps, const char* fiel
 }
 
 /// ENMPC gains K_0..K_{ρ−1} for horizon `eps` (s) such that the optimal error dynamics are
-/// e^(ρ) = −Σ_{i=0}^{ρ−1} K_i e^(i) (METHOD §5.1; eqs. (6), (10) for ρ = 2: K_0 = k1 = 10/(3ε²),
+/// e^(ρ) = −Σ_{i=0}^{ρ−1} K_i e^(i) (method.md §5.1; eqs. (6), (10) for ρ = 2: K_0 = k1 = 10/(3ε²),
 /// K_1 = k2 = 5/(2ε)). Derived from ρ, r and ε (see the file comment); K_j = c_j ε^(j−ρ).
 /// Errors: ε not finite or ≤ 0; a gain that overflows S (ε too small for the scalar type).
 template <int Rho, int R = 0, typename S>
@@ -134,7 +135,7 @@ Expected<Eigen::Matrix<S, Rho, 1>> enmpc_gains(S eps, const char* field = "eps")
 
 /// Matrix of the optimal error dynamics for state [e, ė, …, e^(ρ−1)] (companion form):
 /// ẋ = A x with A = [0 I; −K_0 … −K_{ρ−1}], so that eig(A) are the roots of
-/// s^ρ + Σ K_i s^i (METHOD §5.1).
+/// s^ρ + Σ K_i s^i (method.md §5.1).
 template <int Rho, typename S>
 Eigen::Matrix<S, Rho, Rho> enmpc_error_dynamics_matrix(const Eigen::Matrix<S, Rho, 1>& K) noexcept {
   Eigen::Matrix<S, Rho, Rho> A = Eigen::Matrix<S, Rho, Rho>::Zero();
@@ -145,10 +146,13 @@ Eigen::Matrix<S, Rho, Rho> enmpc_error_dynamics_matrix(const Eigen::Matrix<S, Rh
 
 /// The error dynamics e^(ρ) = −Σ K_i e^(i) sampled at period T (s): refused unless every root λ of
 /// s^ρ + Σ K_i s^i satisfies |1 + T λ| < 1, the forward-Euler stability test also applied to the
-/// observers (EHGO eq. 34, DOB METHOD §6). It is a necessary condition for a loop closed at T, not
+/// observers (EHGO eq. 34, DOB method.md §6). It is a necessary condition for a loop closed at T, not
 /// a proof of stability: it refuses horizons so short that the poles leave the sampling band
 /// (ρ = 2, r = 0: roots (−5/4 ± j √(85/48))/ε, so the test needs ε > 4T/3; ρ = 4, r = 0: the
 /// lightly damped pair (−0.24 ± 2.88j)/ε needs ε > 17.4 T).
+/// Decided without an eigensolver: the roots z = 1 + T λ are those of q(z) = T^ρ p((z − 1)/T)
+/// (unit_disk_shift), and the test is the Schur–Cohn criterion on q (core/polynomial.hpp). On a
+/// refusal the message names the root with the largest |1 + T λ| (found by polynomial_roots).
 /// `field` and `value` name the horizon or gain in the message. Configuration-time code (double).
 template <int Rho, typename S>
 ConfigError validate_sampled_error_dynamics(const Eigen::Matrix<S, Rho, 1>& K, S T, const char* field, S value) {
@@ -156,24 +160,26 @@ ConfigError validate_sampled_error_dynamics(const Eigen::Matrix<S, Rho, 1>& K, S
   c.positive("T", T);
   for (int i = 0; i < Rho; ++i) c.finite(field, K(i));
   if (!c.result().ok()) return c.result();
-  const Eigen::Matrix<double, Rho, Rho> A = enmpc_error_dynamics_matrix<Rho>(Eigen::Matrix<double, Rho, 1>(K.template cast<double>()));
-  const Eigen::EigenSolver<Eigen::Matrix<double, Rho, Rho>> eig(A, false);
-  if (eig.info() != Eigen::Success)
-    return ConfigError::make(field, static_cast<double>(value), "error dynamics: eigenvalues not computable");
   const double t = static_cast<double>(T);
-  for (int i = 0; i < Rho; ++i) {
-    const std::complex<double> lambda = eig.eigenvalues()(i);
-    const double mag = std::abs(1.0 + t * lambda);
-    if (!(mag < 1.0)) {
-      char rule[176];
-      std::snprintf(rule, sizeof rule,
-                    "sampled error dynamics unstable: |1 + T lambda| = %.6g must be < 1 (T = %.6g s, lambda = "
-                    "%.6g%+.6gi, METHOD §5.1)",
-                    mag, t, lambda.real(), lambda.imag());
-      return ConfigError::make(field, static_cast<double>(value), rule);
-    }
+  std::array<double, Rho> a;  // p(s) = s^ρ + Σ a_i s^i, a_i = K_i
+  for (int i = 0; i < Rho; ++i) a[static_cast<std::size_t>(i)] = static_cast<double>(K(i));
+  if (schur_stable<Rho>(unit_disk_shift<Rho>(a, t))) return ConfigError();
+  std::array<double, Rho + 1> p;
+  for (int i = 0; i < Rho; ++i) p[static_cast<std::size_t>(i)] = a[static_cast<std::size_t>(i)];
+  p[Rho] = 1.0;
+  const auto roots = polynomial_roots<Rho>(p);
+  std::complex<double> lambda = roots[0];
+  for (const auto& r : roots) {
+    const double m = std::abs(1.0 + t * r), m_worst = std::abs(1.0 + t * lambda);
+    if (m > m_worst || (m == m_worst && r.imag() > lambda.imag())) lambda = r;
   }
-  return ConfigError();
+  const double mag = std::abs(1.0 + t * lambda);
+  char rule[176];
+  std::snprintf(rule, sizeof rule,
+                "sampled error dynamics unstable: |1 + T lambda| = %.6g must be < 1 (T = %.6g s, lambda = "
+                "%.6g%+.6gi, method.md §5.1)",
+                mag, t, lambda.real(), lambda.imag());
+  return ConfigError::make(field, static_cast<double>(value), rule);
 }
 
 /// Π written in horizon-scaled coordinates E_s = D E, D = diag(1, ε, ε², …, ε^(N−1)):
@@ -186,7 +192,7 @@ template <int N, typename S> Eigen::Matrix<S, N, N> enmpc_pi_scaled(S eps) noexc
   return (d_inv.asDiagonal() * P * d_inv.asDiagonal()).eval().template cast<S>();
 }
 
-/// Lyapunov weights of the rotational loop, eqs. (27)/(28) (METHOD §5.1): Π for ρ = 2, r = 0
+/// Lyapunov weights of the rotational loop, eqs. (27)/(28) (method.md §5.1): Π for ρ = 2, r = 0
 /// (n = 3, E = [e_1, ė_1, ë_1]) written in the scaled error coordinates of (17),
 /// e_s = [e_1, e_2] = [e_1, ε ė_1] (e_2 = ε_r φ̇ with ε = ε_r), and ε² ë_1 for the third entry.
 ///

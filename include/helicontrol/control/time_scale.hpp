@@ -1,4 +1,4 @@
-// Time-scale conditions of the DI-ENMPC design: eq. (26), Remark 2, Remark 3 (METHOD §5.5).
+// Time-scale conditions of the DI-ENMPC design: eq. (26), Remark 2, Remark 3 (method.md §5.5).
 //
 //     ε_r ≪ ε*,  ε2 ≪ ε*,  ε3 ≪ ε*,  ε4 ≪ ε*,  ε_r/ε_t ≪ ε*,  ε3/ε2 ≪ ε*,  ε4/ε3 ≪ ε*,
 //     0 < ε* ≪ 1                                                                    (eq. 26)
@@ -6,16 +6,16 @@
 //
 // (26) governs; Remark 3 prints the same ratios inverted. ε_t, ε_r are the ENMPC horizons (s) of
 // the translational and rotational loops, ε2 the translational DI constant (a diagonal over u_t's
-// rows [T_m, φ_d, θ_d], E2 = diag(ε2_z, ε2_xy, ε2_xy), METHOD §5.2 [R]), ε3 the rotational DI
+// rows [T_m, φ_d, θ_d], E2 = diag(ε2_z, ε2_xy, ε2_xy), method.md §5.2 [R]), ε3 the rotational DI
 // constant, ε4 the observer's (EHGO) constant.
 //
-// Policy (METHOD §5.5):
+// Policy (method.md §5.5):
 //  - errors (refused, ConfigError naming the ε's and the rule): any ε (or ε*) not finite or ≤ 0,
 //    ε* ≥ 1, ε_t ≤ ε_r, ε4 ≥ ε3;
 //  - warnings (reported, not refused): each of the 11 entries of (26) whose value is above the
 //    bound ε* (default 0.1). "≪" is read as "≤ ε*": an entry equal to the bound is satisfied.
 //
-// The paper's own values (METHOD §5.6) give ε_r/ε_t = 0.183, ε3/ε2 = 1.0 (z) and 0.4 (x, y),
+// The paper's own values (method.md §5.6) give ε_r/ε_t = 0.183, ε3/ε2 = 1.0 (z) and 0.4 (x, y),
 // ε4/ε3 = 0.8: all above 0.1, i.e. the printed design does not meet (26) as written. The report
 // says so instead of hiding it. ε2, ε3 (and ε4) are not times in SI units; di_time_constants()
 // gives the DI's effective time constants 1/λ_i(E⁻¹ A_uᵀ A_u) to report beside ε_r and ε_t.
@@ -28,14 +28,14 @@
 #include <limits>
 
 #include <Eigen/Core>
-#include <Eigen/SVD>
 
 #include "helicontrol/core/config_error.hpp"
+#include "helicontrol/core/small_svd.hpp"
 #include "helicontrol/core/types.hpp"
 
 namespace helicontrol {
 
-/// ε2 as the diagonal of E2 over u_t = [T_m, φ_d, θ_d]: (ε2_z, ε2_xy, ε2_xy) (METHOD §5.2 [R]).
+/// ε2 as the diagonal of E2 over u_t = [T_m, φ_d, θ_d]: (ε2_z, ε2_xy, ε2_xy) (method.md §5.2 [R]).
 template <typename S> Vec3<S> eps2_from_z_xy(S eps2_z, S eps2_xy) { return Vec3<S>(eps2_z, eps2_xy, eps2_xy); }
 
 /// The design constants entering (26). All dimensionless except ε_t, ε_r (s).
@@ -47,10 +47,10 @@ template <typename S> struct TimeScaleParams {
   S eps4 = S(0.08);    ///< observer (EHGO)
   S eps_star = S(0.1); ///< the bound ε* of (26), in (0, 1)
 
-  /// The paper's values, eqs. (37), (38) (METHOD §5.6); equal to the defaults.
+  /// The paper's values, eqs. (37), (38) (method.md §5.6); equal to the defaults.
   static TimeScaleParams paper() { return TimeScaleParams{}; }
 
-  /// The error rules of METHOD §5.5 (see the file comment). Field names: eps_t, eps_r,
+  /// The error rules of method.md §5.5 (see the file comment). Field names: eps_t, eps_r,
   /// eps2[i], eps3, eps4, eps_star.
   ConfigError validate() const {
     ConfigCheck c;
@@ -125,7 +125,7 @@ template <typename S> struct TimeScaleReport {
   }
 };
 
-/// Checks (26) and Remark 2 (METHOD §5.5): the errors of TimeScaleParams::validate() are
+/// Checks (26) and Remark 2 (method.md §5.5): the errors of TimeScaleParams::validate() are
 /// returned as ConfigError; otherwise the report of all 11 entries with their warnings.
 template <typename S> Expected<TimeScaleReport<S>> check_time_scales(const TimeScaleParams<S>& p) {
   const ConfigError err = p.validate();
@@ -154,7 +154,7 @@ template <typename S> Expected<TimeScaleReport<S>> check_time_scales(const TimeS
   return r;
 }
 
-/// Effective time constants of a dynamic inversion E u̇ = −A_uᵀ F (METHOD §5.2, §5.5): near a
+/// Effective time constants of a dynamic inversion E u̇ = −A_uᵀ F (method.md §5.2, §5.5): near a
 /// solution F ≈ A_u (u − u*), so u − u* decays along the eigenvectors of E⁻¹ A_uᵀ A_u with rates
 /// λ_i and time constants τ_i = 1/λ_i.
 template <typename S> struct DiTimeConstants {
@@ -162,14 +162,15 @@ template <typename S> struct DiTimeConstants {
   Vec3<S> tau;     ///< 1/λ_i in the same order (slowest first), s; +Inf for a zero eigenvalue
 
   /// T λ_max: forward Euler of the DI at period T is stable near a solution iff this is < 2
-  /// (METHOD §5.2, discretisation pitfall).
+  /// (method.md §5.2, discretisation pitfall).
   S euler_number(S T) const noexcept { return T * lambda(2); }
 };
 
 /// λ_i(E⁻¹ A_uᵀ A_u) and 1/λ_i for E = diag(E_diag) (each > 0, finite) and the 3×3 DI Jacobian
 /// A_u = ∂F/∂u (finite). Computed in double as the squared singular values of A_u E^(−1/2)
-/// (E⁻¹ A_uᵀA_u is similar to the symmetric E^(−1/2) A_uᵀA_u E^(−1/2)); a singular value below
-/// 8 ε_mach σ_max (rank-deficient A_u, Assumptions 1/2 violated) is reported as λ = 0, τ = +Inf.
+/// (E⁻¹ A_uᵀA_u is similar to the symmetric E^(−1/2) A_uᵀA_u E^(−1/2)), by one-sided Jacobi
+/// (core/small_svd.hpp); a singular value below 8 ε_mach σ_max (rank-deficient A_u,
+/// Assumptions 1/2 violated) is reported as λ = 0, τ = +Inf.
 template <typename S>
 Expected<DiTimeConstants<S>> di_time_constants(const Vec3<S>& E_diag, const Mat3<S>& A_u) {
   ConfigCheck c;
@@ -184,14 +185,16 @@ Expected<DiTimeConstants<S>> di_time_constants(const Vec3<S>& E_diag, const Mat3
     }
   if (!c.result().ok()) return c.result();
 
-  const Eigen::Vector3d e_inv_sqrt = E_diag.template cast<double>().cwiseSqrt().cwiseInverse();
-  const Eigen::Matrix3d B = A_u.template cast<double>() * e_inv_sqrt.asDiagonal();
-  const Eigen::JacobiSVD<Eigen::Matrix3d> svd(B);  // fixed size: no heap
-  const Eigen::Vector3d sv = svd.singularValues();  // descending
-  const double sv_floor = 8.0 * std::numeric_limits<double>::epsilon() * sv(0);
+  std::array<std::array<double, 3>, 3> B;  // A_u E^(−1/2), row-major
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j)
+      B[static_cast<std::size_t>(i)][static_cast<std::size_t>(j)] =
+          static_cast<double>(A_u(i, j)) / std::sqrt(static_cast<double>(E_diag(j)));
+  const std::array<double, 3> sv = singular_values_3x3(B);  // descending
+  const double sv_floor = 8.0 * std::numeric_limits<double>::epsilon() * sv[0];
   DiTimeConstants<S> out;
   for (int i = 0; i < 3; ++i) {
-    const double s = sv(2 - i);                 // ascending
+    const double s = sv[static_cast<std::size_t>(2 - i)];  // ascending
     const double lam = s > sv_floor ? s * s : 0.0;  // numerically zero singular value → λ = 0
     out.lambda(i) = static_cast<S>(lam);
     out.tau(i) = lam > 0.0 ? static_cast<S>(1.0 / lam) : std::numeric_limits<S>::infinity();

@@ -1,6 +1,6 @@
-// The control model that the controllers invert (METHOD §2): rotational dynamics F_R(Theta, u_r, T_m),
+// The control model that the controllers invert (method.md §2): rotational dynamics F_R(Theta, u_r, T_m),
 // translational dynamics F_T(psi, u_t), their input Jacobians in closed form, the exact inverse of
-// F_T, the hover trim, and the affine rotational model used by the baselines (METHOD §6).
+// F_T, the hover trim, and the affine rotational model used by the baselines (method.md §6).
 //
 // Orderings (paper, eqs. (1)-(3)): Theta = [phi, phi_dot, theta, theta_dot, psi, psi_dot];
 // u_t = [T_m, phi_d, theta_d]; u_r = [T_t, a1s, b1s]. Jacobians are d(row)/d(column).
@@ -11,33 +11,16 @@
 
 #include <cmath>
 
-#include <Eigen/LU>
+#include <Eigen/Core>
 
 #include "helicontrol/core/math.hpp"
+#include "helicontrol/core/small_lu.hpp"
 #include "helicontrol/model/kinematics.hpp"
+#include "helicontrol/model/model_status.hpp"
 #include "helicontrol/model/parameters.hpp"
 #include "helicontrol/model/rotor.hpp"
 
 namespace helicontrol {
-
-enum class ModelStatus : unsigned char {
-  kOk = 0,
-  kNonFinite,             ///< an input was NaN or infinite; outputs zeroed
-  kAttitudeOutOfDomain,   ///< |phi| > a_phi or |theta| > a_theta (W near singular); outputs zeroed
-  kSingularInput,         ///< T_m <= 0 or |phi_d| >= pi/2: dF_T/du_t is singular (outputs valid)
-  kOutsideInputDomain,    ///< a wanted acceleration that no admissible u_t produces (inverse only)
-};
-
-inline const char* to_string(ModelStatus s) {
-  switch (s) {
-    case ModelStatus::kOk: return "ok";
-    case ModelStatus::kNonFinite: return "non-finite input";
-    case ModelStatus::kAttitudeOutOfDomain: return "attitude outside the model domain";
-    case ModelStatus::kSingularInput: return "singular translational input (T_m <= 0 or |phi_d| >= pi/2)";
-    case ModelStatus::kOutsideInputDomain: return "wanted acceleration outside the input domain";
-  }
-  return "unknown";
-}
 
 /// Rotational state Theta = [phi, phi_dot, theta, theta_dot, psi, psi_dot] (paper ordering).
 template <typename S> using RotationalState = Vec6<S>;
@@ -76,10 +59,10 @@ template <typename S> struct ModelConstants {
         inv_inertia(inertia.cwiseInverse()) {}
 };
 
-/// The terms of F_R (METHOD §2.1) that depend on the rotational state Theta only, not on u_r or
+/// The terms of F_R (method.md §2.1) that depend on the rotational state Theta only, not on u_r or
 /// T_m: the Euler trigonometry, W^-1, omega x J omega and Wdot eta_dot, with the state's status
 /// (kOk, kNonFinite or kAttitudeOutOfDomain; the terms are then unset). Shared by every F_R
-/// evaluated at the same Theta in one tick (both the DI and the EHGO use Theta_e, METHOD §5.2).
+/// evaluated at the same Theta in one tick (both the DI and the EHGO use Theta_e, method.md §5.2).
 template <typename S> struct RotationalTerms {
   EulerTrig<S> trig;
   Mat3<S> W_inv = Mat3<S>::Identity();
@@ -104,7 +87,7 @@ RotationalTerms<S> rotational_terms(const ModelConstants<S>& m, const Rotational
     return r;
   }
   r.trig = t;
-  r.W_inv = W_inv;                                                      // (METHOD §2.1)
+  r.W_inv = W_inv;                                                      // (method.md §2.1)
   const Vec3<S> eta_dot = euler_rates(Theta);
   const Vec3<S> omega = euler_rate_matrix(t) * eta_dot;                 // omega = W eta_dot
   r.gyroscopic = omega.cross(m.inertia.cwiseProduct(omega));            // omega x J omega
@@ -119,7 +102,7 @@ RotationalTerms<S> rotational_terms(const ModelConstants<S>& m, const Rotational
   return rotational_terms(m, Theta, t, euler_rate_matrix_inverse(t));
 }
 
-/// Rotational dynamics (METHOD §2.1) from the shared state terms and the flapping trigonometry f
+/// Rotational dynamics (method.md §2.1) from the shared state terms and the flapping trigonometry f
 /// of u_r: eta_ddot = W^-1 [J^-1 (tau_b(u_r, T_m) - omega x J omega) - Wdot eta_dot], and on
 /// request dF_R/du_r = W^-1 J^-1 D. Statuses and zero outputs as the overload below (a non-finite
 /// u_r or T_m is reported before a refused state, as there).
@@ -135,13 +118,13 @@ ModelStatus rotational_dynamics(const ModelConstants<S>& m, const RotationalTerm
   }
   Mat3<S> D;
   const Vec3<S> tau = body_moment(m.p, u_r, f, T_m, dFR_dur ? &D : nullptr);
-  // eta_ddot = W^-1 [J^-1 (tau_b - omega x J omega) - Wdot eta_dot] (METHOD §2.1)
+  // eta_ddot = W^-1 [J^-1 (tau_b - omega x J omega) - Wdot eta_dot] (method.md §2.1)
   if (F_R) *F_R = terms.W_inv * ((tau - terms.gyroscopic).cwiseProduct(m.inv_inertia) - terms.wdot_rate);
-  if (dFR_dur) *dFR_dur = terms.W_inv * (m.inv_inertia.asDiagonal() * D);  // W^-1 J^-1 D (METHOD §2.1)
+  if (dFR_dur) *dFR_dur = terms.W_inv * (m.inv_inertia.asDiagonal() * D);  // W^-1 J^-1 D (method.md §2.1)
   return ModelStatus::kOk;
 }
 
-/// Rotational dynamics (METHOD §2.1): eta_ddot = F_R(Theta, u_r, T_m), and on request
+/// Rotational dynamics (method.md §2.1): eta_ddot = F_R(Theta, u_r, T_m), and on request
 /// dF_R/du_r = W^-1 J^-1 D. Outside the attitude domain or for non-finite inputs the outputs are
 /// zero and the status says why. Computes the trigonometry and the state terms, then the overload
 /// above.
@@ -153,7 +136,7 @@ ModelStatus rotational_dynamics(const HelicopterParameters<S>& p, const Rotation
                              FlappingTrig<S>(u_r), T_m, F_R, dFR_dur);
 }
 
-/// Translational dynamics (METHOD §2.2) from t, the trigonometry of (phi_d, theta_d, psi):
+/// Translational dynamics (method.md §2.2) from t, the trigonometry of (phi_d, theta_d, psi):
 /// F_T = g e3 - (T_m/m) R(phi_d, theta_d, psi) e3, and on request
 /// dF_T/du_t = [-n/m, -(T_m/m) dn/dphi_d, -(T_m/m) dn/dtheta_d]. The angles of u_t are read
 /// through t only (t must be their sincos); u_t(0) = T_m. Statuses as the overload below
@@ -169,7 +152,7 @@ ModelStatus translational_dynamics(const ModelConstants<S>& m, const Vec3<S>& u_
   const S T_m = u_t(0);
   const Vec3<S> n = body_z_in_ned(t);
   const S inv_m = m.inv_m;
-  if (F_T) *F_T = Vec3<S>(S(0), S(0), m.p.g) - (T_m * inv_m) * n;  // (METHOD §2.2)
+  if (F_T) *F_T = Vec3<S>(S(0), S(0), m.p.g) - (T_m * inv_m) * n;  // (method.md §2.2)
   if (dFT_dut) {
     const Vec3<S> dn_dphi(-t.sphi * t.sth * t.cpsi + t.cphi * t.spsi, -t.sphi * t.sth * t.spsi - t.cphi * t.cpsi,
                           -t.sphi * t.cth);
@@ -183,7 +166,7 @@ ModelStatus translational_dynamics(const ModelConstants<S>& m, const Vec3<S>& u_
   return ModelStatus::kOk;
 }
 
-/// Translational dynamics (METHOD §2.2): F_T = g e3 - (T_m/m) R(phi_d, theta_d, psi) e3, and on
+/// Translational dynamics (method.md §2.2): F_T = g e3 - (T_m/m) R(phi_d, theta_d, psi) e3, and on
 /// request dF_T/du_t = [-n/m, -(T_m/m) dn/dphi_d, -(T_m/m) dn/dtheta_d].
 /// Returns kSingularInput (outputs still valid) when T_m <= 0 or |phi_d| >= pi/2, where
 /// det dF_T/du_t = -T_m^2 cos(phi_d) / m^3 vanishes or changes sign. Computes the trigonometry,
@@ -200,7 +183,7 @@ ModelStatus translational_dynamics(const HelicopterParameters<S>& p, S psi, cons
                                 dFT_dut);
 }
 
-/// Exact inverse of F_T (METHOD §2.2): the u_t = [T_m, phi_d, theta_d] that produces the wanted
+/// Exact inverse of F_T (method.md §2.2): the u_t = [T_m, phi_d, theta_d] that produces the wanted
 /// acceleration a at heading psi. With f = g e3 - a and f' = Rz(psi)^T f:
 /// T_m = m |f|, phi_d = -asin(f'_y / |f|), theta_d = atan2(f'_x, f'_z); valid for |f| > 0 and
 /// f'_z > 0 (the thrust must point up). Otherwise u_t is set to hover [m g, 0, 0] and
@@ -242,7 +225,7 @@ template <typename S> HoverTrim<S> hover_trim(const HelicopterParameters<S>& p) 
   for (int it = 0; it < 50; ++it) {
     Mat3<S> D;
     const Vec3<S> tau = body_moment(p, trim.u_r, trim.T_m, &D);
-    const Vec3<S> step = D.partialPivLu().solve(tau);
+    const Vec3<S> step = lu_solve(D, tau);
     trim.u_r -= step;
     if (!all_finite(trim.u_r)) break;
     if (step.template lpNorm<Eigen::Infinity>() < S(64) * Eigen::NumTraits<S>::epsilon()) {
@@ -253,7 +236,7 @@ template <typename S> HoverTrim<S> hover_trim(const HelicopterParameters<S>& p) 
   return trim;
 }
 
-/// Affine rotational model of the baselines (METHOD §6): the first-order expansion at u_r = 0,
+/// Affine rotational model of the baselines (method.md §6): the first-order expansion at u_r = 0,
 /// eta_ddot ~= a_R + B_R u_r, with tau0 = [-y_M T_m, l_M T_m, -Q_M(T_m)] + [0, s_T D_QT, 0],
 /// Gamma = [[-h_T, -Q_M, h_M T_m + K_beta], [0, h_M T_m + K_beta, Q_M], [l_T, y_M T_m, l_M T_m]],
 /// a_R = W^-1 [J^-1 (tau0 - omega x J omega) - Wdot eta_dot], B_R = W^-1 J^-1 Gamma.

@@ -1,8 +1,8 @@
-// The truth plant used by the simulator (METHOD §3). It is deliberately a different model from
-// the control model of METHOD §2 that the controllers invert:
+// The truth plant used by the simulator (method.md §3). It is deliberately a different model from
+// the control model of method.md §2 that the controllers invert:
 //  - full rotor forces in body axes f_b = [X_M, Y_M + Y_T, Z_M] (flapping and tail side forces),
 //    with the real attitude (not the attitude references);
-//  - body moments of METHOD §2.1 with the plant's own K_beta and s_T (hub stiffness is plant-only);
+//  - body moments of method.md §2.1 with the plant's own K_beta and s_T (hub stiffness is plant-only);
 //  - translational drag towards the wind: v_dot = g e3 + R f_b / m + k_d (w - v);
 //  - first-order actuator lags on T_m, T_t, a1s, b1s;
 //  - parameters perturbed from the controllers' nominal set.
@@ -16,10 +16,11 @@
 
 #include <cmath>
 
-#include <Eigen/LU>
+#include <Eigen/Core>
 
 #include "helicontrol/core/config_error.hpp"
 #include "helicontrol/core/math.hpp"
+#include "helicontrol/core/small_lu.hpp"
 #include "helicontrol/core/trig.hpp"
 #include "helicontrol/model/control_model.hpp"
 #include "helicontrol/model/kinematics.hpp"
@@ -43,7 +44,7 @@ struct PlantIndex {
 template <typename S> struct PlantPerturbation {
   S mass_scale = S(1);      ///< m_plant = mass_scale * m
   S inertia_scale = S(1);   ///< J_plant = inertia_scale * J (all three axes)
-  S K_beta = S(0);          ///< plant hub stiffness, N m/rad (METHOD §3: 0-2)
+  S K_beta = S(0);          ///< plant hub stiffness, N m/rad (method.md §3: 0-2)
   S s_T = S(0);             ///< plant tail torque on the pitch axis, {-1, 0, 1}
 
   /// The benchmark's default uncertainty: mass +10 %, inertia +20 %, hub stiffness 1 N m/rad.
@@ -131,7 +132,7 @@ template <typename S> inline void plant_sincos4(const S (&x)[4], S (&s)[4], S (&
 /// The derivative is evaluated by one fused function (no temporaries, each angle's sine and
 /// cosine once, the reciprocals 1/m, 1/J_i, 1/tau_i and the tail-torque switch computed at
 /// construction). It evaluates exactly the equations of the file header, i.e. those of
-/// model/kinematics.hpp and model/rotor.hpp (METHOD §2.1, §3); tests/sim/test_plant_fused.cpp
+/// model/kinematics.hpp and model/rotor.hpp (method.md §2.1, §3); tests/sim/test_plant_fused.cpp
 /// checks it against them.
 template <typename S> class Plant {
  public:
@@ -195,7 +196,7 @@ template <typename S> class Plant {
     const SinCos<S> th = detail::plant_sincos_inline(x(PlantIndex::kEuler + 1));
     const S dphi = x(PlantIndex::kEulerRate), dth = x(PlantIndex::kEulerRate + 1),
             dpsi = x(PlantIndex::kEulerRate + 2);
-    // omega = W(eta) eta_dot, W of model/kinematics.hpp (METHOD §2.1).
+    // omega = W(eta) eta_dot, W of model/kinematics.hpp (method.md §2.1).
     return Vec3<S>(dphi - th.s * dpsi, ph.c * dth + ph.s * th.c * dpsi, -ph.s * dth + ph.c * th.c * dpsi);
   }
 
@@ -264,7 +265,7 @@ template <typename S> class Plant {
     const SinCos<S> fb{sines[3], cosines[3]};
 
     // Body force f_b = [X_M, Y_M + Y_T, Z_M] = T_m [-sin a1s, sin b1s, -cos a1s cos b1s] + [0, -T_t, 0]
-    // (METHOD §2.1, §3; model/rotor.hpp main_rotor_force).
+    // (method.md §2.1, §3; model/rotor.hpp main_rotor_force).
     const S cacb = fa.c * fb.c;
     const S fx = -T_m * fa.s, fy = T_m * fb.s - T_t, fz = -T_m * cacb;
 
@@ -283,7 +284,7 @@ template <typename S> class Plant {
     dx[PlantIndex::kVelocity + 2] =
         held.gravity_plus_drag_wind[2] + (r20 * fx + r21 * fy + r22 * fz) * inv_m_ - kd * vd;
 
-    // Body moment tau_b (METHOD §2.1; model/rotor.hpp body_moment) with the plant's K_beta, s_T.
+    // Body moment tau_b (method.md §2.1; model/rotor.hpp body_moment) with the plant's K_beta, s_T.
     const S aT_m = abs(T_m);
     const S Q_M = b.C_QM * aT_m * sqrt(aT_m) + b.D_QM;
     S tail_pitch = S(0);
@@ -296,7 +297,7 @@ template <typename S> class Plant {
     const S tau2 = b.l_M * T_m * fb.s + b.y_M * T_m * fa.s - Q_M * cacb + b.l_T * T_t;
 
     // eta_ddot = W^-1 [ J^-1 (tau - omega x J omega) - Wdot eta_dot ], omega = W eta_dot
-    // (METHOD §2.1; model/kinematics.hpp euler_acceleration).
+    // (method.md §2.1; model/kinematics.hpp euler_acceleration).
     const S w0 = dphi - th.s * dpsi;
     const S w1 = ph.c * dth + ph.s * th.c * dpsi;
     const S w2 = -ph.s * dth + ph.c * th.c * dpsi;
@@ -316,7 +317,7 @@ template <typename S> class Plant {
     dx[PlantIndex::kEulerRate + 1] = ph.c * a1 - ph.s * a2;
     dx[PlantIndex::kEulerRate + 2] = (ph.s * a1 + ph.c * a2) * inv_c;
 
-    // First-order actuator lags u_act' = (u_cmd - u_act) / tau_i; tau_i = 0: no lag (METHOD §3).
+    // First-order actuator lags u_act' = (u_cmd - u_act) / tau_i; tau_i = 0: no lag (method.md §3).
     // With every actuator lagged (the usual case) the loop has no branch and vectorises.
     if (all_lagged_) {
       for (int i = 0; i < 4; ++i)
@@ -381,7 +382,7 @@ PlantTrim<S> solve_plant_trim(const Plant<S>& plant, const typename Plant<S>::Ve
       zm(j) -= h;
       J.col(j) = (residual(zp) - residual(zm)) / (S(2) * h);
     }
-    const Vec6S step = J.partialPivLu().solve(r);
+    const Vec6S step = lu_solve(J, r);
     z -= step;
     if (!all_finite(z)) break;
     converged = step.template lpNorm<Eigen::Infinity>() < S(1e-12) * (S(1) + z.template lpNorm<Eigen::Infinity>());

@@ -1,0 +1,111 @@
+// Stability tests and roots of small real polynomials, for the configuration-time checks of the
+// gains and observers (docs/method.md §5.1; docs/gains_and_time_scales.md, "Sampled stability").
+//
+// A polynomial of degree N is stored lowest power first: p(x) = c[0] + c[1] x + … + c[N] x^N,
+// c[N] ≠ 0, in a std::array<double, N + 1>. Everything here is double precision, allocation
+// free and exception free, and costs a few hundred operations for N ≤ 10.
+//
+//  - schur_stable(c): every root strictly inside the unit circle, by the Schur–Cohn recursion
+//    (exact in the sense that it takes a fixed, finite number of steps, no iteration);
+//  - unit_disk_shift(a, T): the coefficients of q(z) = T^N p((z − 1)/T), whose roots are
+//    z = 1 + T λ for the roots λ of p; so "|1 + T λ| < 1 for every root" is schur_stable of q;
+//  - polynomial_roots(c): all complex roots by the Durand–Kerner (Weierstrass) iteration, used
+//    to name the offending root in a refusal message, never for the decision itself.
+//
+// The Schur–Cohn step (Schur 1917, Cohn 1922). Let p have degree n, |c_0| < |c_n|, and let
+// p*(z) = z^n p(1/z) be the reversed polynomial. On |z| = 1, |p*| = |p| and so
+// |c_0 p*| < |c_n p|: by Rouché's theorem c_n p − c_0 p* has as many roots inside the unit circle
+// as p. Its constant term is zero, so one of them is z = 0, and the quotient
+// p_1 = (c_n p − c_0 p*) / z, of degree n − 1, has one root fewer inside. Hence p has all n
+// roots inside iff |c_0| < |c_n| and p_1 has all n − 1 of its roots inside. The coefficients of
+// p_1 are d_j = c_n c_(j+1) − c_0 c_(n−1−j), j = 0..n−1, and its leading one c_n² − c_0² > 0.
+#pragma once
+
+#include <array>
+#include <cmath>
+#include <complex>
+
+namespace helicontrol {
+
+/// True iff every root of p(x) = Σ c[i] x^i (degree N, c[N] ≠ 0) lies strictly inside the unit
+/// circle. A non-finite coefficient, or c[N] = 0, gives false.
+template <int N> bool schur_stable(const std::array<double, N + 1>& c) noexcept {
+  static_assert(N >= 0, "schur_stable: degree must be >= 0");
+  std::array<double, N + 1> a = c;
+  for (int n = N; n >= 1; --n) {
+    const double lead = a[static_cast<std::size_t>(n)];
+    const double c0 = a[0];
+    if (!(std::isfinite(lead) && std::isfinite(c0)) || !(std::abs(c0) < std::abs(lead))) return false;
+    std::array<double, N + 1> d{};
+    for (int j = 0; j < n; ++j)
+      d[static_cast<std::size_t>(j)] =
+          lead * a[static_cast<std::size_t>(j + 1)] - c0 * a[static_cast<std::size_t>(n - 1 - j)];
+    // Normalise by the new leading coefficient (> 0 here) so that the recursion neither
+    // overflows nor underflows; scaling does not move roots.
+    const double scale = d[static_cast<std::size_t>(n - 1)];
+    for (int j = 0; j < n; ++j) a[static_cast<std::size_t>(j)] = d[static_cast<std::size_t>(j)] / scale;
+    a[static_cast<std::size_t>(n)] = 0.0;
+  }
+  return std::isfinite(a[0]) && a[0] != 0.0;
+}
+
+/// For the monic p(s) = s^N + Σ_(i<N) a[i] s^i, the coefficients (lowest first) of
+/// q(z) = T^N p((z − 1)/T) = Σ_i a_i T^(N−i) (z − 1)^i (a_N = 1): its roots are z = 1 + T λ.
+template <int N> std::array<double, N + 1> unit_disk_shift(const std::array<double, N>& a, double T) noexcept {
+  std::array<double, N + 1> q{};
+  for (int i = 0; i <= N; ++i) {
+    const double ai = i == N ? 1.0 : a[static_cast<std::size_t>(i)];
+    double w = ai;  // a_i T^(N−i)
+    for (int k = i; k < N; ++k) w *= T;
+    // (z − 1)^i = Σ_j C(i, j) z^j (−1)^(i−j)
+    double binom = 1.0;  // C(i, j), from j = 0
+    for (int j = 0; j <= i; ++j) {
+      const double sign = ((i - j) % 2 == 0) ? 1.0 : -1.0;
+      q[static_cast<std::size_t>(j)] += w * binom * sign;
+      binom = binom * static_cast<double>(i - j) / static_cast<double>(j + 1);
+    }
+  }
+  return q;
+}
+
+/// All N roots of p(x) = Σ c[i] x^i (c[N] ≠ 0) by the Durand–Kerner iteration from the
+/// customary start points r (0.4 + 0.9 i)^k, r the Cauchy bound. Converges for simple roots
+/// (quadratically) and, more slowly, for multiple ones; stops when no root moves by more than
+/// 1e-14 of its size, or after 500 sweeps. Accurate to about 1e-10 relative for the well
+/// separated roots of the gain polynomials; meant for messages and reports.
+template <int N> std::array<std::complex<double>, N> polynomial_roots(const std::array<double, N + 1>& c) noexcept {
+  static_assert(N >= 1, "polynomial_roots: degree must be >= 1");
+  using C = std::complex<double>;
+  const double lead = c[static_cast<std::size_t>(N)];
+  double bound = 0.0;
+  for (int i = 0; i < N; ++i) bound = std::fmax(bound, std::abs(c[static_cast<std::size_t>(i)] / lead));
+  bound += 1.0;  // Cauchy: every root has |x| <= 1 + max |c_i / c_N|
+  std::array<C, N> z;
+  const C seed(0.4, 0.9);
+  C power(bound, 0.0);
+  for (int k = 0; k < N; ++k) {
+    z[static_cast<std::size_t>(k)] = power;
+    power *= seed;
+  }
+  auto eval = [&](const C& x) {
+    C v(c[static_cast<std::size_t>(N)] / lead, 0.0);
+    for (int i = N - 1; i >= 0; --i) v = v * x + c[static_cast<std::size_t>(i)] / lead;
+    return v;
+  };
+  for (int sweep = 0; sweep < 500; ++sweep) {
+    bool moved = false;
+    for (int k = 0; k < N; ++k) {
+      C den(1.0, 0.0);
+      for (int j = 0; j < N; ++j)
+        if (j != k) den *= z[static_cast<std::size_t>(k)] - z[static_cast<std::size_t>(j)];
+      if (den == C(0.0, 0.0)) den = C(1e-300, 0.0);
+      const C step = eval(z[static_cast<std::size_t>(k)]) / den;
+      z[static_cast<std::size_t>(k)] -= step;
+      if (std::abs(step) > 1e-14 * (1.0 + std::abs(z[static_cast<std::size_t>(k)]))) moved = true;
+    }
+    if (!moved) break;
+  }
+  return z;
+}
+
+}  // namespace helicontrol
