@@ -5,7 +5,7 @@
 #include <cstdlib>
 
 #include "example_setup.hpp"
-#include "helicontrol/sim/reference.hpp"
+#include "helicontrol/interface/reference.hpp"
 
 int main(int argc, char** argv) {
   using namespace helicontrol;

@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-#include "helicontrol/sim/measurement.hpp"
+#include "helicontrol/interface/measurement.hpp"
 #include "helicontrol/sim/sensors.hpp"
 
 namespace helicontrol {

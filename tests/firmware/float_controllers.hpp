@@ -3,7 +3,7 @@
 // can be inspected symbol by symbol (scripts/firmware_check.sh) and driven from a host test.
 #pragma once
 
-#include "helicontrol/control/controller.hpp"
+#include "helicontrol/interface/controller.hpp"
 
 extern "C" {
 

@@ -1,10 +1,10 @@
-// What the two baselines of METHOD §6 (ENMPC with disturbance observers, DOB-CSMC) share: the
+// What the two baselines of method.md §6 (ENMPC with disturbance observers, DOB-CSMC) share: the
 // affine model with dynamic extension of the thrust, the output derivatives E0..E3, the
 // decoupling matrix and its inversion, the matched rotational compensation, the thrust extension
 // states with their clamp and anti-windup, the limits and the disturbance observer. The two
 // controllers differ only in the virtual control ν = [ν_p (3); ν_ψ] (docs/baselines.md).
 //
-// Model (METHOD §6). Outputs y = [x, y, z, ψ], relative degrees [4, 4, 4, 2]:
+// Model (method.md §6). Outputs y = [x, y, z, ψ], relative degrees [4, 4, 4, 2]:
 //   p̈ = g e3 − (ζ1/m) n(η) + d_p,   n = R(η) e3,   ζ1 = T_m,  ζ̇1 = ζ2,  ζ̇2 = v1 (new input)
 //   η̈ = a_R + B_R u_r + d_η            (affine_rotational_model, model/control_model.hpp)
 // With ω = W η̇ and ṅ = R (ω × e3), for constant disturbance estimates:
@@ -19,15 +19,15 @@
 //      measurement or reference, or an attitude outside the domain, is rejected: the last command
 //      is held, no state changes, the status names the group; otherwise the measured Euler rates
 //      η̇ = W(η_meas)⁻¹ ω_meas
-//   1. d̂_p = z_p + L_p v_meas, d̂_η = z_η + L_η η̇_meas                           (METHOD §6)
-//   2. E0..E3, α_p, G_p with ζ1, ζ2 of tick k; e_ψ = wrap(ψ − ψ_r), ė_ψ = ψ̇ − ψ̇_r (METHOD §6)
+//   1. d̂_p = z_p + L_p v_meas, d̂_η = z_η + L_η η̇_meas                           (method.md §6)
+//   2. E0..E3, α_p, G_p with ζ1, ζ2 of tick k; e_ψ = wrap(ψ − ψ_r), ė_ψ = ψ̇ − ψ̇_r (method.md §6)
 //   3. ν = [ν_p; ν_ψ] from the controller's law (ENMPC or DOB-CSMC)
-//   4. [v1; η̈_des] = G⁻¹ [ν_p − α_p; ν_ψ]                                          (METHOD §6)
-//   5. u_r = B_R⁻¹ (η̈_des − a_R − d̂_η), affine model at (η_meas, η̇_meas, T_m = ζ1) (METHOD §6)
+//   4. [v1; η̈_des] = G⁻¹ [ν_p − α_p; ν_ψ]                                          (method.md §6)
+//   5. u_r = B_R⁻¹ (η̈_des − a_R − d̂_η), affine model at (η_meas, η̇_meas, T_m = ζ1) (method.md §6)
 //   6. limits: T_m = ζ1 ∈ [T_min, M_t], u_r to ±M_r; apply [ζ1, sat(u_r)] over [kT, (k+1)T)
-//   7. DOB step with the measurements of tick k and the APPLIED inputs             (METHOD §6)
+//   7. DOB step with the measurements of tick k and the APPLIED inputs             (method.md §6)
 //   8. ζ1 ← clamp(ζ1 + T ζ2, T_min, M_t), ζ2 ← ζ2 + T v1 (frozen while ζ1 is clamped and v1
-//      pushes outward; the outward part of ζ2 is dropped when ζ1 is clamped)       (METHOD §6)
+//      pushes outward; the outward part of ζ2 is dropped when ζ1 is clamped)       (method.md §6)
 //
 // Safe values: a singular G (ζ1 ≤ 0, |φ| near π/2, or a non-finite solve) sets v1 = 0 and ζ2 = 0
 // and holds the last applied u_r; a refused affine model or a singular B_R holds the last applied
@@ -40,27 +40,38 @@
 #include <cstdint>
 #include <cstdio>
 
-#include <Eigen/LU>
+#include <Eigen/LU>  // determinant() of the 3×3 and 4×4 (closed-form cofactors)
 
-#include "helicontrol/control/controller.hpp"
 #include "helicontrol/control/measurement_check.hpp"
 #include "helicontrol/core/config_error.hpp"
 #include "helicontrol/core/math.hpp"
+#include "helicontrol/core/small_lu.hpp"
 #include "helicontrol/core/types.hpp"
 #include "helicontrol/estimate/disturbance_observer.hpp"
-#include "helicontrol/estimate/high_gain_observer.hpp"
 #include "helicontrol/filter/saturation.hpp"
+#include "helicontrol/interface/controller.hpp"
 #include "helicontrol/model/control_model.hpp"
 #include "helicontrol/model/kinematics.hpp"
 #include "helicontrol/model/parameters.hpp"
 
 namespace helicontrol {
 
+/// Status bits of the baselines' step (EnmpcDobController, DobCsmcController): the shared bits of
+/// ControllerStatus (interface/controller.hpp) and these, bits 1..5 (docs/safety.md).
+struct BaselineStatus : ControllerStatus {
+  static constexpr std::uint32_t kDecouplingSingular = 1u << 1;   ///< G not invertible: v1 = 0, u_r held
+  static constexpr std::uint32_t kRotationalSingular = 1u << 2;   ///< affine model refused or B_R singular: u_r held
+  static constexpr std::uint32_t kThrustOnLimit = 1u << 3;        ///< ζ1 clamped to T_min or M_t
+  static constexpr std::uint32_t kRotationalOnLimit = 1u << 4;    ///< some u_r element saturated at ±M_r
+  static constexpr std::uint32_t kObserverHeld = 1u << 5;         ///< DOB refused its inputs
+};
+
+
 template <typename S> using Mat34 = Eigen::Matrix<S, 3, 4>;
 
-// Status bits: BaselineStatus in control/controller.hpp (shared input-check bits and these).
+// Status bits: BaselineStatus above (the shared input-check bits and these).
 
-/// E0..E3, the decoupling terms and the yaw errors at one tick (METHOD §6). NED, SI units.
+/// E0..E3, the decoupling terms and the yaw errors at one tick (method.md §6). NED, SI units.
 template <typename S> struct BaselineOutputDerivatives {
   Vec3<S> E0 = Vec3<S>::Zero();      ///< p − p_r, m
   Vec3<S> E1 = Vec3<S>::Zero();      ///< v − ṗ_r, m/s
@@ -75,7 +86,7 @@ template <typename S> struct BaselineOutputDerivatives {
 };
 
 /// The position-error derivatives of the dynamically extended model and the terms of
-/// p⁽⁴⁾ = α_p + G_p [v1; η̈] (METHOD §6), at measured position p, velocity v, Euler angles η,
+/// p⁽⁴⁾ = α_p + G_p [v1; η̈] (method.md §6), at measured position p, velocity v, Euler angles η,
 /// Euler rates η̇ (W(η)⁻¹ ω), thrust states ζ1 (N), ζ2 (N/s), translational disturbance
 /// estimate d̂_p (m/s²) and reference r. No validation: callers check finiteness and the domain.
 template <typename S>
@@ -88,38 +99,38 @@ BaselineOutputDerivatives<S> baseline_output_derivatives(const HelicopterParamet
   const Mat3<S> R = rotation_body_to_ned(t);
   const Mat3<S> W = euler_rate_matrix(t);
   const Vec3<S> e3(S(0), S(0), S(1));
-  const Vec3<S> omega = W * euler_rate;                                    // ω = W η̇ (METHOD §2.1)
-  const Vec3<S> W_dot_eta_dot = euler_rate_matrix_dot_times_rate(t, euler_rate);  // Ẇ η̇ (METHOD §2.1)
+  const Vec3<S> omega = W * euler_rate;                                    // ω = W η̇ (method.md §2.1)
+  const Vec3<S> W_dot_eta_dot = euler_rate_matrix_dot_times_rate(t, euler_rate);  // Ẇ η̇ (method.md §2.1)
   const S inv_m = S(1) / p.m;
-  d.n = R.col(2);                                                          // n = R e3 (METHOD §6)
-  d.n_dot = R * omega.cross(e3);                                           // ṅ = R (ω × e3) (METHOD §6)
-  d.E0 = position - r.position;                                            // (METHOD §6)
-  d.E1 = velocity - r.velocity;                                            // (METHOD §6)
-  d.E2 = p.g * e3 - (zeta1 * inv_m) * d.n + d_p_hat - r.acceleration;      // d̂_p: mismatched fix (METHOD §6)
-  d.E3 = -(zeta2 * d.n + zeta1 * d.n_dot) * inv_m - r.jerk;                // (METHOD §6)
+  d.n = R.col(2);                                                          // n = R e3 (method.md §6)
+  d.n_dot = R * omega.cross(e3);                                           // ṅ = R (ω × e3) (method.md §6)
+  d.E0 = position - r.position;                                            // (method.md §6)
+  d.E1 = velocity - r.velocity;                                            // (method.md §6)
+  d.E2 = p.g * e3 - (zeta1 * inv_m) * d.n + d_p_hat - r.acceleration;      // d̂_p: mismatched fix (method.md §6)
+  d.E3 = -(zeta2 * d.n + zeta1 * d.n_dot) * inv_m - r.jerk;                // (method.md §6)
   d.alpha_p = -inv_m * (S(2) * zeta2 * d.n_dot + zeta1 * (R * omega.cross(omega.cross(e3))) +
-                        zeta1 * (R * W_dot_eta_dot.cross(e3)));            // α_p (METHOD §6)
+                        zeta1 * (R * W_dot_eta_dot.cross(e3)));            // α_p (method.md §6)
   Mat3<S> e3_cross;                                                        // [e3]×
   e3_cross << S(0), S(-1), S(0), S(1), S(0), S(0), S(0), S(0), S(0);
-  d.G_p.col(0) = -inv_m * d.n;                                             // ∂p⁽⁴⁾/∂v1 (METHOD §6)
-  d.G_p.template rightCols<3>() = (zeta1 * inv_m) * (R * e3_cross * W);    // ∂p⁽⁴⁾/∂η̈ (METHOD §6)
-  d.e_psi = wrap_angle(euler(2) - r.yaw);                                  // wrapped (METHOD §6)
-  d.e_psi_dot = euler_rate(2) - r.yaw_rate;                                // (METHOD §6)
+  d.G_p.col(0) = -inv_m * d.n;                                             // ∂p⁽⁴⁾/∂v1 (method.md §6)
+  d.G_p.template rightCols<3>() = (zeta1 * inv_m) * (R * e3_cross * W);    // ∂p⁽⁴⁾/∂η̈ (method.md §6)
+  d.e_psi = wrap_angle(euler(2) - r.yaw);                                  // wrapped (method.md §6)
+  d.e_psi_dot = euler_rate(2) - r.yaw_rate;                                // (method.md §6)
   return d;
 }
 
-/// G = [[G_p], [0 0 0 1]], the 4×4 decoupling matrix over [v1, η̈] (METHOD §6).
+/// G = [[G_p], [0 0 0 1]], the 4×4 decoupling matrix over [v1, η̈] (method.md §6).
 template <typename S> Mat4<S> decoupling_matrix(const Mat34<S>& G_p) noexcept {
   Mat4<S> G = Mat4<S>::Zero();
   G.template topRows<3>() = G_p;
-  G(3, 3) = S(1);  // ψ̈ = η̈_3 (METHOD §6)
+  G(3, 3) = S(1);  // ψ̈ = η̈_3 (method.md §6)
   return G;
 }
 
-/// det G = −ζ1² cos φ / m³ in closed form (METHOD §6).
+/// det G = −ζ1² cos φ / m³ in closed form (method.md §6).
 template <typename S> S decoupling_determinant(const HelicopterParameters<S>& p, S zeta1, S phi) noexcept {
   using std::cos;
-  return -zeta1 * zeta1 * cos(phi) / (p.m * p.m * p.m);  // (METHOD §6)
+  return -zeta1 * zeta1 * cos(phi) / (p.m * p.m * p.m);  // (method.md §6)
 }
 
 namespace baseline_detail {
@@ -153,7 +164,7 @@ inline const char* name(char* buf, int size, const char* prefix, const char* fie
 template <typename S> constexpr S kMinDecouplingRatio = S(1e-4);
 
 /// True when G is safely invertible: ζ1 > 0, cos φ > 0 and ζ1² cos φ ≥ kMinDecouplingRatio (m g)²,
-/// i.e. |det G| = ζ1² cos φ / m³ (METHOD §6) is not small against its hover value g²/m.
+/// i.e. |det G| = ζ1² cos φ / m³ (method.md §6) is not small against its hover value g²/m.
 template <typename S> bool decoupling_regular(const HelicopterParameters<S>& p, S zeta1, S phi) noexcept {
   using std::cos;
   const S c = cos(phi);
@@ -161,7 +172,7 @@ template <typename S> bool decoupling_regular(const HelicopterParameters<S>& p, 
   return zeta1 > S(0) && c > S(0) && zeta1 * zeta1 * c >= kMinDecouplingRatio<S> * hover * hover;
 }
 
-/// [v1; η̈_des] = G⁻¹ [ν_p − α_p; ν_ψ] (METHOD §6). Returns false (x zeroed) when G is
+/// [v1; η̈_des] = G⁻¹ [ν_p − α_p; ν_ψ] (method.md §6). Returns false (x zeroed) when G is
 /// numerically singular (Hadamard ratio below kMinHadamardRatio, e.g. ζ1 = 0) or the result is not
 /// finite. Check decoupling_regular() first for the physical singularity |φ| → π/2.
 template <typename S>
@@ -172,8 +183,8 @@ bool solve_decoupling(const Mat4<S>& G, const Vec3<S>& alpha_p, const Vec4<S>& n
     return false;
   }
   Vec4<S> b;
-  b << nu.template head<3>() - alpha_p, nu(3);                  // [ν_p − α_p; ν_ψ] (METHOD §6)
-  *x = G.partialPivLu().solve(b);                               // G⁻¹ (...) (METHOD §6)
+  b << nu.template head<3>() - alpha_p, nu(3);                  // [ν_p − α_p; ν_ψ] (method.md §6)
+  *x = lu_solve(G, b);                               // G⁻¹ (...) (method.md §6)
   if (!all_finite(*x)) {
     x->setZero();
     return false;
@@ -181,21 +192,21 @@ bool solve_decoupling(const Mat4<S>& G, const Vec3<S>& alpha_p, const Vec4<S>& n
   return true;
 }
 
-/// Matched compensation u_r = B_R⁻¹ (η̈_des − a_R − d̂_η) (METHOD §6). Returns false (u_r
+/// Matched compensation u_r = B_R⁻¹ (η̈_des − a_R − d̂_η) (method.md §6). Returns false (u_r
 /// untouched) when B_R is singular or the result is not finite.
 template <typename S>
 bool matched_rotational_compensation(const Vec3<S>& a_R, const Mat3<S>& B_R, const Vec3<S>& d_eta_hat,
                                      const Vec3<S>& eta_ddot_des, Vec3<S>* u_r) noexcept {
   const S ratio = baseline_detail::hadamard_ratio<S, 3>(B_R, B_R.determinant());
   if (!(ratio >= baseline_detail::kMinHadamardRatio<S>)) return false;
-  const Vec3<S> u = B_R.partialPivLu().solve(eta_ddot_des - a_R - d_eta_hat);  // (METHOD §6)
+  const Vec3<S> u = lu_solve(B_R, Vec3<S>(eta_ddot_des - a_R - d_eta_hat));  // (method.md §6)
   if (!all_finite(u)) return false;
   *u_r = u;
   return true;
 }
 
-/// The parameters both baselines have (METHOD §6). The controllers' parameter structs carry
-/// the same fields and hand them over through core().
+/// The parameters both baselines have (method.md §6): the base of EnmpcDobParameters and
+/// DobCsmcParameters, which add their own law's gains.
 template <typename S> struct BaselineCoreParameters {
   HelicopterParameters<S> model = HelicopterParameters<S>::nominal();  ///< nominal control model
   S T = S(0.004);                                                     ///< sampling period, s
@@ -216,9 +227,9 @@ template <typename S> struct BaselineCoreParameters {
     c.merge(model.validate()).positive(name(f, sizeof f, prefix, "T"), T);
     c.positive(name(f, sizeof f, prefix, "dob.L_p"), dob.L_p).positive(name(f, sizeof f, prefix, "dob.L_eta"), dob.L_eta);
     c.rule(dob.L_p * T < S(2), name(f, sizeof f, prefix, "dob.L_p"), static_cast<double>(dob.L_p),
-           "L_p T must be < 2 (forward-Euler stability of the DOB, METHOD §6)");
+           "L_p T must be < 2 (forward-Euler stability of the DOB, method.md §6)");
     c.rule(dob.L_eta * T < S(2), name(f, sizeof f, prefix, "dob.L_eta"), static_cast<double>(dob.L_eta),
-           "L_eta T must be < 2 (forward-Euler stability of the DOB, METHOD §6)");
+           "L_eta T must be < 2 (forward-Euler stability of the DOB, method.md §6)");
     c.merge(dob.validate(T));
     c.positive(name(f, sizeof f, prefix, "M_t"), M_t);
     SymmetricSaturationParams<S, 3> sr;
@@ -258,7 +269,7 @@ template <typename S> class BaselineCore {
     return BaselineCore(p, dob.value(), sat.value());
   }
 
-  /// ζ1 = m g, ζ2 = 0, u_r = hover trim (clamped), DOB with d̂ = 0 (METHOD §6); the DOB starts
+  /// ζ1 = m g, ζ2 = 0, u_r = hover trim (clamped), DOB with d̂ = 0 (method.md §6); the DOB starts
   /// from zero velocity or rates for a group the input check refuses (docs/safety.md).
   void reset(const Measurement<S>& y0) noexcept {
     rejections_.reset();
@@ -299,11 +310,11 @@ template <typename S> class BaselineCore {
     const Vec3<S>& rates = check.euler_rate;
     std::uint32_t status = 0;
 
-    // 1. Disturbance estimates with the measurement of tick k (METHOD §6).
+    // 1. Disturbance estimates with the measurement of tick k (method.md §6).
     d_p_ = dob_.disturbance_p(y.velocity);
     d_eta_ = dob_.disturbance_eta(rates);
 
-    // 2. Output derivatives with ζ of tick k (METHOD §6).
+    // 2. Output derivatives with ζ of tick k (method.md §6).
     const BaselineOutputDerivatives<S> D =
         baseline_output_derivatives(p_.model, y.position, y.velocity, y.euler, rates, zeta1_, zeta2_, d_p_, r);
 
@@ -312,7 +323,7 @@ template <typename S> class BaselineCore {
     const bool nu_finite = all_finite(nu_);
     if (!nu_finite) nu_.setZero();
 
-    // 4. Decoupling inversion [v1; η̈_des] = G⁻¹ [ν_p − α_p; ν_ψ] (METHOD §6).
+    // 4. Decoupling inversion [v1; η̈_des] = G⁻¹ [ν_p − α_p; ν_ψ] (method.md §6).
     const Vec3<S> u_r_held = last_.applied.template tail<3>();
     Vec4<S> x;
     const bool decoupled = decoupling_regular(p_.model, zeta1_, y.euler(0)) && nu_finite &&
@@ -321,7 +332,7 @@ template <typename S> class BaselineCore {
     if (decoupled) {
       v1_ = x(0);
       eta_ddot_des_ = x.template tail<3>();
-      // 5. Matched compensation u_r = B_R⁻¹ (η̈_des − a_R − d̂_η) at T_m = ζ1 (METHOD §6).
+      // 5. Matched compensation u_r = B_R⁻¹ (η̈_des − a_R − d̂_η) at T_m = ζ1 (method.md §6).
       Vec3<S> a_R;
       Mat3<S> B_R;
       if (affine_rotational_model(p_.model, make_rotational_state(y.euler, rates), zeta1_, &a_R, &B_R) !=
@@ -338,7 +349,7 @@ template <typename S> class BaselineCore {
       status |= BaselineStatus::kDecouplingSingular;
     }
 
-    // 6. Limits M_t (ζ1 is already in [T_min, M_t]) and M_r (METHOD §6).
+    // 6. Limits M_t (ζ1 is already in [T_min, M_t]) and M_r (method.md §6).
     const S T_m = clamp(zeta1_, T_min_, p_.M_t);
     const SaturationResult<S, 3> u_r_s = sat_r_.apply(u_r);
     if (u_r_s.flags.any()) status |= BaselineStatus::kRotationalOnLimit;
@@ -346,13 +357,13 @@ template <typename S> class BaselineCore {
     out->saturated = Vec4<S>(T_m, u_r_s.value(0), u_r_s.value(1), u_r_s.value(2));
     out->applied = out->saturated;
 
-    // 7. DOB with the measurements of tick k and the applied inputs (METHOD §6).
+    // 7. DOB with the measurements of tick k and the applied inputs (method.md §6).
     if (dob_.step(p_.model, y.velocity, y.euler, rates, T_m, u_r_s.value) != ModelStatus::kOk)
       status |= BaselineStatus::kObserverHeld;
 
     write_diagnostics(out);  // ζ1, ζ2 of tick k (ζ1 is the applied T_m)
 
-    // 8. Thrust extension for tick k+1 (METHOD §6).
+    // 8. Thrust extension for tick k+1 (method.md §6).
     if (integrate_extension()) status |= BaselineStatus::kThrustOnLimit;
 
     out->status = status;
@@ -388,12 +399,12 @@ template <typename S> class BaselineCore {
     return s;
   }
 
-  /// ζ1 ← clamp(ζ1 + T ζ2), ζ2 ← ζ2 + T v1 with the anti-windup (file comment, METHOD §6).
+  /// ζ1 ← clamp(ζ1 + T ζ2), ζ2 ← ζ2 + T v1 with the anti-windup (file comment, method.md §6).
   /// Returns true when ζ1 was clamped.
   bool integrate_extension() noexcept {
     const S T = p_.T;
-    const S zeta1_next = zeta1_ + T * zeta2_;  // ζ1 ← ζ1 + T ζ2 (METHOD §6)
-    S zeta2_next = zeta2_ + T * v1_;           // ζ2 ← ζ2 + T v1 (METHOD §6)
+    const S zeta1_next = zeta1_ + T * zeta2_;  // ζ1 ← ζ1 + T ζ2 (method.md §6)
+    S zeta2_next = zeta2_ + T * v1_;           // ζ2 ← ζ2 + T v1 (method.md §6)
     bool clamped = false;
     if (!(zeta1_next < p_.M_t)) {              // also catches NaN: stay on the upper bound
       zeta1_ = p_.M_t;

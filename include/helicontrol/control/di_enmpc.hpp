@@ -1,11 +1,11 @@
 // DI-ENMPC: explicit NMPC with nonaffine dynamic inversion and an extended high-gain observer,
-// in the multi-time-scale structure of the paper (METHOD §5; docs/di_enmpc.md).
+// in the multi-time-scale structure of the paper (method.md §5; docs/di_enmpc.md).
 //
 //   translation (ENMPC, horizon eps_t)  ->  translational DI (E2)  ->  [T_m, phi_d, theta_d]
 //   rotation    (ENMPC, horizon eps_r)  ->  rotational DI (eps3)   ->  [T_t, a1s, b1s]
 //   EHGO (eps4): velocities, Euler rates and the lumped disturbances sigma_chi, sigma_Theta
 //
-// One tick, in order (METHOD §5.2 "One tick"; estimates are those of tick k-1):
+// One tick, in order (method.md §5.2 "One tick"; estimates are those of tick k-1):
 //   0. input check (control/measurement_check.hpp): a non-finite or implausible field group, or an
 //      attitude outside the domain, is rejected: the last command is held, no state changes, the
 //      status names the group; otherwise the sines and cosines of eta_meas (once per tick, shared by
@@ -36,7 +36,6 @@
 #include <cstdint>
 #include <cstdio>
 
-#include "helicontrol/control/controller.hpp"
 #include "helicontrol/control/di_enmpc_refinements.hpp"
 #include "helicontrol/control/dynamic_inversion.hpp"
 #include "helicontrol/control/enmpc_gains.hpp"
@@ -45,9 +44,21 @@
 #include "helicontrol/estimate/high_gain_observer.hpp"
 #include "helicontrol/filter/low_pass.hpp"
 #include "helicontrol/filter/saturation.hpp"
+#include "helicontrol/interface/controller.hpp"
 #include "helicontrol/model/control_model.hpp"
 
 namespace helicontrol {
+
+/// Status bits of DiEnmpcController::step: the shared bits of ControllerStatus
+/// (interface/controller.hpp) and these, bits 1..5 (docs/safety.md).
+struct DiEnmpcStatus : ControllerStatus {
+  static constexpr std::uint32_t kTranslationalRefused = 1u << 1; ///< model refused the DI point
+  static constexpr std::uint32_t kRotationalRefused = 1u << 2;
+  static constexpr std::uint32_t kTranslationalOnLimit = 1u << 3; ///< some u_t element on its box
+  static constexpr std::uint32_t kRotationalOnLimit = 1u << 4;
+  static constexpr std::uint32_t kObserverHeld = 1u << 5;         ///< EHGO refused its inputs
+};
+
 
 namespace di_enmpc_detail {
 template <typename S> SymmetricSaturationParams<S, 3> sym(const Vec3<S>& M) {
@@ -82,14 +93,14 @@ template <typename S> void box_sincos(const Vec3<S>& u, bool small, SinCos<S>* a
 }
 }  // namespace di_enmpc_detail
 
-/// The psi row of F_R,r (METHOD §5.2): eq. (7) keeps the reference derivatives; (8)/(15) print
+/// The psi row of F_R,r (method.md §5.2): eq. (7) keeps the reference derivatives; (8)/(15) print
 /// -k1 (psi - psi_r) - k2 psi_dot (equal for constant psi_r).
 enum class YawReferenceRow : unsigned char { kWithReferenceDerivatives, kPrinted };
 
 /// Largest DiEnmpcParameters::di_substeps accepted.
 constexpr int kMaxDiSubsteps = 1000;
 
-// Status bits: DiEnmpcStatus in control/controller.hpp (shared input-check bits and the DI ones).
+// Status bits: DiEnmpcStatus above (the shared input-check bits and the DI ones).
 
 template <typename S> struct DiEnmpcParameters {
   HelicopterParameters<S> model = HelicopterParameters<S>::nominal();  ///< nominal control model
@@ -104,7 +115,7 @@ template <typename S> struct DiEnmpcParameters {
   Vec3<S> alpha_r = Vec3<S>(S(0.02), S(0.02), S(0.02));  ///< low-pass of u_r (eq. 36, 38)
   Vec3<S> M_t = Vec3<S>(S(18), S(0.5), S(0.5));          ///< limits of [T_m (N), phi_d, theta_d (rad)]
   Vec3<S> M_r = Vec3<S>(S(5), S(kPi<double> / 6), S(kPi<double> / 6));  ///< limits of [T_t (N), a1s, b1s (rad)]
-  S T_min_fraction = S(0.2);   ///< thrust floor T_min = fraction * m g in every inversion (METHOD §2.2)
+  S T_min_fraction = S(0.2);   ///< thrust floor T_min = fraction * m g in every inversion (method.md §2.2)
   DiUpdate translational_update = DiUpdate::kSemiImplicit;
   DiUpdate rotational_update = DiUpdate::kSemiImplicit;
   int di_substeps = 10;        ///< substeps of kSubsteppedEuler
@@ -129,7 +140,7 @@ template <typename S> struct DiEnmpcParameters {
   S max_vertical_acceleration = S(0);
   // ---- end of the optional refinements -----------------------------------------------------------
 
-  /// eqs. (37)-(38) exactly, with the paper's explicit-Euler DI (unstable at 250 Hz: METHOD §5.2).
+  /// eqs. (37)-(38) exactly, with the paper's explicit-Euler DI (unstable at 250 Hz: method.md §5.2).
   static DiEnmpcParameters paper() {
     DiEnmpcParameters p;
     p.translational_update = DiUpdate::kExplicitEuler;
@@ -137,7 +148,7 @@ template <typename S> struct DiEnmpcParameters {
     p.allow_unstable_di = true;
     return p;
   }
-  /// As printed, but semi-implicit DI and alpha_r = 0.1 (METHOD §5.6).
+  /// As printed, but semi-implicit DI and alpha_r = 0.1 (method.md §5.6).
   static DiEnmpcParameters paper_fixed() {
     DiEnmpcParameters p;
     p.alpha_r = Vec3<S>::Constant(S(0.1));
@@ -463,7 +474,7 @@ template <typename S> ConfigError DiEnmpcParameters<S>::validate() const {
     }
   }
   if (!c.result().ok() || allow_unstable_di) return c.result();
-  // An explicit DI update must be stable at T near hover (METHOD §5.2): T lambda_max < 2.
+  // An explicit DI update must be stable at T near hover (method.md §5.2): T lambda_max < 2.
   const auto trim = hover_trim(model);
   Mat3<S> A_t, A_r;
   Vec3<S> F;

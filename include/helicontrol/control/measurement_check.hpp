@@ -5,9 +5,9 @@
 // A field group is bad when one of its scalars is non-finite or larger in magnitude than its
 // plausibility limit (InputCheckParameters). The limits sit far above anything a small
 // helicopter flies, and far enough below the overflow threshold of float that products of two
-// accepted values (e.g. ω × (ω × e3) in the baselines, METHOD §6) stay finite. A finite attitude
+// accepted values (e.g. ω × (ω × e3) in the baselines, method.md §6) stay finite. A finite attitude
 // is then checked against the model's domain D_Θ (|φ| <= a_φ, |θ| < a_θ: the measured Euler rates
-// W(η)⁻¹ ω need W regular, METHOD §2.1, §5.3). The reference is one group: every field of it,
+// W(η)⁻¹ ω need W regular, method.md §2.1, §5.3). The reference is one group: every field of it,
 // position to snap and yaw to yaw acceleration, whether or not the controller uses it.
 //
 // Nothing here allocates, throws or does I/O.
@@ -18,10 +18,9 @@
 #include <cstdio>
 #include <limits>
 
-#include "helicontrol/control/controller.hpp"
 #include "helicontrol/core/config_error.hpp"
 #include "helicontrol/core/math.hpp"
-#include "helicontrol/estimate/high_gain_observer.hpp"
+#include "helicontrol/interface/controller.hpp"
 #include "helicontrol/model/control_model.hpp"
 #include "helicontrol/model/parameters.hpp"
 
@@ -111,7 +110,7 @@ InputCheckResult<S> check_inputs(const HelicopterParameters<S>& model, const Inp
       !plausible(r.jerk, rl) || !plausible(r.snap, rl) || !plausible(r.yaw, rl) || !plausible(r.yaw_rate, rl) ||
       !plausible(r.yaw_acceleration, rl))
     bad |= CS::kBadReference;
-  // The domain D_Θ and W(η) regular (METHOD §2.1, §5.3), judged only on a finite attitude.
+  // The domain D_Θ and W(η) regular (method.md §2.1, §5.3), judged only on a finite attitude.
   if (euler_finite) {
     using std::abs;
     if (!attitude_in_domain(model, y.euler(0), y.euler(1)) || !(abs(y.euler(1)) < model.a_theta))
@@ -119,7 +118,7 @@ InputCheckResult<S> check_inputs(const HelicopterParameters<S>& model, const Inp
   }
   if (bad == 0) {
     out.euler_trig = EulerTrig<S>(y.euler);  // finite angles: sincos (core/trig.hpp), |phi|, |theta| < 1.5
-    // vartheta = W(eta)^-1 omega (METHOD §2.1, §5.3; measured_euler_rates, whose refusals the checks
+    // vartheta = W(eta)^-1 omega (method.md §2.1, §5.3; measured_euler_rates, whose refusals the checks
     // above already cover), with W^-1 kept for the rotational model terms of the tick.
     out.W_inv = euler_rate_matrix_inverse(out.euler_trig);
     out.euler_rate = out.W_inv * y.body_rate;

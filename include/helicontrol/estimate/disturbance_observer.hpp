@@ -1,18 +1,18 @@
-// Nonlinear disturbance observer of the baselines (METHOD §6; Chen 2004 / Yang–Chen–Li form, the
+// Nonlinear disturbance observer of the baselines (method.md §6; Chen 2004 / Yang–Chen–Li form, the
 // paper's "simple DOB" of ref. [31]), velocity level, driven by the APPLIED inputs and the same
 // affine model as the baselines' inversion:
 //
 //   translational:  p̈ = g e3 − (T_m/m) n(η) + d_p,        n = R(η) e3 (measured attitude)
 //                   ż_p = −L_p z_p − L_p (L_p v + g e3 − (T_m/m) n(η)),   d̂_p = z_p + L_p v
-//   rotational:     η̈ = a_R + B_R u_r + d_η                (affine_rotational_model, METHOD §6)
+//   rotational:     η̈ = a_R + B_R u_r + d_η                (affine_rotational_model, method.md §6)
 //                   ż_η = −L_η z_η − L_η (L_η η̇ + a_R + B_R u_r),         d̂_η = z_η + L_η η̇
-//                                                                                (METHOD §6)
+//                                                                                (method.md §6)
 // For a constant d this gives d/dt d̂ = L (d − d̂). Discretised by forward Euler at T:
 //   z⁺ = z + T ż(z, measurement_k, input_k),
 // so with v_{k+1} − v_k = T (f_k + d) (exact for a zero-order-held f) the estimate obeys
 // d̂_{k+1} = d̂_k + L T (d − d̂_k): stable iff 0 < L T < 2, and monotone (no ringing) for L T ≤ 1.
 // η̇ is the measured Euler rate W(η_meas)⁻¹ ω_meas (measured_euler_rates in
-// estimate/high_gain_observer.hpp), as for the EHGO.
+// model/kinematics.hpp), as for the EHGO.
 //
 // Timing within a tick: the estimate for the controller at tick k is d̂_k = z_k + L vel_k with the
 // measurement of tick k (disturbance_p(v_k), disturbance_eta(η̇_k)); step() then advances z with the
@@ -37,12 +37,12 @@
 
 namespace helicontrol {
 
-/// Gains of the disturbance observer (METHOD §6).
+/// Gains of the disturbance observer (method.md §6).
 template <typename S> struct DisturbanceObserverParams {
   S L_p = S(2);     ///< translational observer gain, 1/s (> 0, L_p T < 2)
   S L_eta = S(10);  ///< rotational observer gain, 1/s (> 0, L_η T < 2)
 
-  /// METHOD §6 suggested values (equal to the defaults).
+  /// method.md §6 suggested values (equal to the defaults).
   static DisturbanceObserverParams nominal() { return DisturbanceObserverParams{}; }
 
   /// L_p, L_η finite and > 0; T > 0; forward-Euler stability L T < 2 at the sampling period T (s).
@@ -52,17 +52,17 @@ template <typename S> struct DisturbanceObserverParams {
     c.positive("dob.L_p", L_p).positive("dob.L_eta", L_eta).positive("dob.T", T);
     if (!c.result().ok()) return c.result();
     char rule[160];
-    std::snprintf(rule, sizeof rule, "L T = %.6g must be < 2 (forward Euler stability at T = %.6g s, METHOD §6)",
+    std::snprintf(rule, sizeof rule, "L T = %.6g must be < 2 (forward Euler stability at T = %.6g s, method.md §6)",
                   static_cast<double>(L_p * T), static_cast<double>(T));
     c.rule(L_p * T < S(2), "dob.L_p", static_cast<double>(L_p), rule);
-    std::snprintf(rule, sizeof rule, "L T = %.6g must be < 2 (forward Euler stability at T = %.6g s, METHOD §6)",
+    std::snprintf(rule, sizeof rule, "L T = %.6g must be < 2 (forward Euler stability at T = %.6g s, method.md §6)",
                   static_cast<double>(L_eta * T), static_cast<double>(T));
     c.rule(L_eta * T < S(2), "dob.L_eta", static_cast<double>(L_eta), rule);
     return c.result();
   }
 };
 
-/// The translational and rotational disturbance observers of METHOD §6. See the file comment.
+/// The translational and rotational disturbance observers of method.md §6. See the file comment.
 template <typename S> class DisturbanceObserver {
  public:
   /// Refuses parameters that break DisturbanceObserverParams::validate(T). The state starts at
@@ -73,7 +73,7 @@ template <typename S> class DisturbanceObserver {
     return DisturbanceObserver(params, T);
   }
 
-  /// z_p = −L_p v, z_η = −L_η η̇, so d̂(0) = 0 (METHOD §6). Non-finite input: state untouched,
+  /// z_p = −L_p v, z_η = −L_η η̇, so d̂(0) = 0 (method.md §6). Non-finite input: state untouched,
   /// kNonFinite.
   ModelStatus reset(const Vec3<S>& velocity_meas, const Vec3<S>& euler_rate_meas) noexcept {
     if (!all_finite(velocity_meas) || !all_finite(euler_rate_meas)) return ModelStatus::kNonFinite;
@@ -88,13 +88,13 @@ template <typename S> class DisturbanceObserver {
   /// gives the last stored d_p().
   Vec3<S> disturbance_p(const Vec3<S>& velocity_meas) const noexcept {
     if (!all_finite(velocity_meas)) return d_p_;
-    return z_p_ + params_.L_p * velocity_meas;  // (METHOD §6)
+    return z_p_ + params_.L_p * velocity_meas;  // (method.md §6)
   }
   /// d̂_η = z_η + L_η η̇ for the current measured Euler rates η̇ (rad/s²); a non-finite η̇ gives the
   /// last stored d_eta().
   Vec3<S> disturbance_eta(const Vec3<S>& euler_rate_meas) const noexcept {
     if (!all_finite(euler_rate_meas)) return d_eta_;
-    return z_eta_ + params_.L_eta * euler_rate_meas;  // (METHOD §6)
+    return z_eta_ + params_.L_eta * euler_rate_meas;  // (method.md §6)
   }
 
   /// One forward-Euler tick of both observers with the measurements of tick k (NED velocity v,
@@ -112,20 +112,20 @@ template <typename S> class DisturbanceObserver {
       return ModelStatus::kNonFinite;
     const S L_p = params_.L_p, L_eta = params_.L_eta;
 
-    // Translational: f_p = g e3 − (T_m/m) n(η), n = R(η) e3 (METHOD §6).
+    // Translational: f_p = g e3 − (T_m/m) n(η), n = R(η) e3 (method.md §6).
     const Vec3<S> n = body_z_in_ned(EulerTrig<S>(euler_meas));
     const Vec3<S> f_p = Vec3<S>(S(0), S(0), p.g) - (T_m / p.m) * n;
     const Vec3<S> d_p_now = z_p_ + L_p * velocity_meas;
-    const Vec3<S> z_p_next = z_p_ + T_ * (-L_p * z_p_ - L_p * (L_p * velocity_meas + f_p));  // (METHOD §6)
+    const Vec3<S> z_p_next = z_p_ + T_ * (-L_p * z_p_ - L_p * (L_p * velocity_meas + f_p));  // (method.md §6)
 
-    // Rotational: f_η = a_R + B_R u_r (affine_rotational_model, METHOD §6).
+    // Rotational: f_η = a_R + B_R u_r (affine_rotational_model, method.md §6).
     Vec3<S> a_R;
     Mat3<S> B_R;
     const ModelStatus rot = affine_rotational_model(p, make_rotational_state(euler_meas, euler_rate_meas), T_m,
                                                     &a_R, &B_R);
     const Vec3<S> d_eta_now = z_eta_ + L_eta * euler_rate_meas;
     const Vec3<S> z_eta_next =
-        z_eta_ + T_ * (-L_eta * z_eta_ - L_eta * (L_eta * euler_rate_meas + a_R + B_R * u_r));  // (METHOD §6)
+        z_eta_ + T_ * (-L_eta * z_eta_ - L_eta * (L_eta * euler_rate_meas + a_R + B_R * u_r));  // (method.md §6)
 
     if (!all_finite(z_p_next) || !all_finite(d_p_now)) return ModelStatus::kNonFinite;
     const bool rot_ok = rot == ModelStatus::kOk;

@@ -1,7 +1,7 @@
-// Extended high-gain observer (EHGO) of DI-ENMPC (METHOD §5.3, eqs. (12)–(14), (16), (34), (37)).
+// Extended high-gain observer (EHGO) of DI-ENMPC (method.md §5.3, eqs. (12)–(14), (16), (34), (37)).
 //
 // The control model is three double integrators per group with an unknown lumped term
-// (METHOD §2.2):  χ̈ = F_T(ψ, u_t) + σ_χ  (translation, channels x, y, z) and
+// (method.md §2.2):  χ̈ = F_T(ψ, u_t) + σ_χ  (translation, channels x, y, z) and
 // Θ̈ = F_R(Θ, u_r, T_m) + σ_Θ  (rotation, channels φ, θ, ψ). The EHGO estimates the rates and σ.
 //
 // Two forms are provided:
@@ -16,7 +16,7 @@
 //
 //    Θ̂_e = (measured angles, saturated estimated rates). Per channel the estimation error obeys
 //    e⁺ = (I + (T/ε4) A_i) e with A_i the companion matrix of s² + h_i1 s + h_i2, so the observer
-//    is stable iff |1 + (T/ε4) λ| < 1 for both roots λ of that polynomial (METHOD §5.3); checked
+//    is stable iff |1 + (T/ε4) λ| < 1 for both roots λ of that polynomial (method.md §5.3); checked
 //    at construction, with complex roots allowed.
 //
 //  * ContinuousHighGainObserver — the continuous third-order form (eqs. 12–14), per channel
@@ -30,7 +30,7 @@
 //    h_i1 h_i2 > h_i3). It is a derivative function for rk4_step (integrate/rk4.hpp).
 //
 // Saturation (eq. 16): the controllers and Θ̂_e read sat(X̂), sat(ϑ̂), sat(σ̂_χ), sat(σ̂_Θ),
-// componentwise clamps to the levels of EhgoGains. Default policy (METHOD §5.3): the recursion
+// componentwise clamps to the levels of EhgoGains. Default policy (method.md §5.3): the recursion
 // keeps the unsaturated estimates; EhgoSaturationPolicy::kSaturateRecursion clamps σ̂_χ and σ̂_Θ
 // inside the recursion too (X̂ and ϑ̂ always stay unsaturated: they track measurements).
 //
@@ -60,35 +60,7 @@
 
 namespace helicontrol {
 
-/// Measured Euler rates ϑ = W(η_meas)⁻¹ ω_meas (METHOD §5.3) from measured Euler angles
-/// η = [φ, θ, ψ] (rad) and gyro body rates ω (rad/s). Refuses |θ| ≥ a_θ (W singular at ±π/2):
-/// *euler_rate is then zero and kAttitudeOutOfDomain is returned; non-finite inputs give zero and
-/// kNonFinite.
-template <typename S>
-ModelStatus measured_euler_rates(const HelicopterParameters<S>& p, const Vec3<S>& euler, const EulerTrig<S>& t,
-                                 const Vec3<S>& body_rate, Vec3<S>* euler_rate) noexcept {
-  using std::abs;
-  if (!all_finite(euler) || !all_finite(body_rate)) {
-    euler_rate->setZero();
-    return ModelStatus::kNonFinite;
-  }
-  if (!(abs(euler(1)) < p.a_theta)) {
-    euler_rate->setZero();
-    return ModelStatus::kAttitudeOutOfDomain;
-  }
-  *euler_rate = euler_rate_matrix_inverse(t) * body_rate;  // (METHOD §2.1, §5.3)
-  return ModelStatus::kOk;
-}
-
-/// As above, with t the sines and cosines of `euler` computed by the caller (the same result).
-/// Computes the trigonometry, then the overload above.
-template <typename S>
-ModelStatus measured_euler_rates(const HelicopterParameters<S>& p, const Vec3<S>& euler, const Vec3<S>& body_rate,
-                                 Vec3<S>* euler_rate) noexcept {
-  return measured_euler_rates(p, euler, EulerTrig<S>(euler), body_rate, euler_rate);
-}
-
-/// What the saturation of eq. (16) acts on (METHOD §5.3).
+/// What the saturation of eq. (16) acts on (method.md §5.3).
 enum class EhgoSaturationPolicy : unsigned char {
   kOutputsOnly = 0,    ///< default: only the outputs are clamped; the recursion keeps σ̂ unsaturated
   kSaturateRecursion,  ///< σ̂_χ, σ̂_Θ are also clamped inside the recursion (a bounded integrator)
@@ -117,7 +89,7 @@ template <typename S> Vec3<S> saturate(const Vec3<S>& v, const Vec3<S>& limit) {
 
 }  // namespace ehgo_detail
 
-/// Gains and saturation levels of the EHGO (eqs. 16, 34, 37; METHOD §5.3). Channel order of the
+/// Gains and saturation levels of the EHGO (eqs. 16, 34, 37; method.md §5.3). Channel order of the
 /// Vec6 gains: [x, y, z, φ, θ, ψ] (translation first, then rotation). Dimensionless gains;
 /// ε4 dimensionless as printed (it scales the observer time: poles at λ/ε4, rad/s).
 template <typename S> struct EhgoGains {
@@ -129,18 +101,18 @@ template <typename S> struct EhgoGains {
   Vec6<S> h2 = (Vec6<S>() << S(0.2), S(0.1), S(1), S(0.2), S(0.25), S(0.25)).finished();
   /// h_i3: σ-gain of the continuous form (14) only; default max_decay_h3(h_i1, h_i2) (file comment).
   Vec6<S> h3 = max_decay_h3(h1, h2);
-  /// |v̂| saturation of (16), m/s per NED component (METHOD §5.3 default 5).
+  /// |v̂| saturation of (16), m/s per NED component (method.md §5.3 default 5).
   Vec3<S> velocity_limit = Vec3<S>::Constant(S(5));
-  /// |φ̂̇|, |θ̂̇|, |ψ̂̇| saturation of (16), rad/s (METHOD §5.3 defaults 4, 4, 20).
+  /// |φ̂̇|, |θ̂̇|, |ψ̂̇| saturation of (16), rad/s (method.md §5.3 defaults 4, 4, 20).
   Vec3<S> euler_rate_limit = Vec3<S>(S(4), S(4), S(20));
-  /// |σ̂_χ| saturation of (16), m/s² per component (METHOD §5.3 default 8).
+  /// |σ̂_χ| saturation of (16), m/s² per component (method.md §5.3 default 8).
   Vec3<S> sigma_chi_limit = Vec3<S>::Constant(S(8));
-  /// |σ̂_Θ| saturation of (16), rad/s² per component (METHOD §5.3 default 80).
+  /// |σ̂_Θ| saturation of (16), rad/s² per component (method.md §5.3 default 80).
   Vec3<S> sigma_theta_limit = Vec3<S>::Constant(S(80));
-  /// Whether (16) also acts inside the recursion (default: no, METHOD §5.3).
+  /// Whether (16) also acts inside the recursion (default: no, method.md §5.3).
   EhgoSaturationPolicy saturation_policy = EhgoSaturationPolicy::kOutputsOnly;
 
-  /// The paper's gains (eq. 37) with the METHOD §5.3 saturation levels; equal to the defaults.
+  /// The paper's gains (eq. 37) with the method.md §5.3 saturation levels; equal to the defaults.
   static EhgoGains paper() { return EhgoGains{}; }
 
   /// ε4 and h_i1 of (37), with h_i2 = h_i1²/3 and h_i3 = h_i1³/27: the binomial (s + h_i1/3)³ for
@@ -260,7 +232,7 @@ template <typename S> struct EhgoGains {
   }
 };
 
-/// Measurements and applied inputs of one tick of the discrete EHGO (METHOD §5.2, "One tick").
+/// Measurements and applied inputs of one tick of the discrete EHGO (method.md §5.2, "One tick").
 template <typename S> struct EhgoInput {
   Vec3<S> velocity = Vec3<S>::Zero();    ///< 𝒳: measured NED velocity [ẋ, ẏ, ż], m/s
   Vec3<S> euler_rate = Vec3<S>::Zero();  ///< ϑ: measured Euler rates W(η)⁻¹ ω, rad/s (measured_euler_rates)
@@ -282,7 +254,7 @@ template <typename S> class HighGainObserver {
     return HighGainObserver(gains, T);
   }
 
-  /// X̂ = v_meas, ϑ̂ = ϑ_meas, σ̂ = 0 (METHOD §5.3). Non-finite input: state untouched, kNonFinite.
+  /// X̂ = v_meas, ϑ̂ = ϑ_meas, σ̂ = 0 (method.md §5.3). Non-finite input: state untouched, kNonFinite.
   ModelStatus reset(const Vec3<S>& velocity_meas, const Vec3<S>& euler_rate_meas) noexcept {
     if (!all_finite(velocity_meas) || !all_finite(euler_rate_meas)) return ModelStatus::kNonFinite;
     X_hat_ = velocity_meas;
@@ -294,8 +266,8 @@ template <typename S> class HighGainObserver {
   }
 
   /// One tick of (34) with the measurements y_k and the inputs applied over [kT, (k+1)T).
-  /// F_T = F_T(ψ, u_t) (METHOD §2.2); F_R = F_R(Θ̂_e, u_r, T_m = u_t[0]) with
-  /// Θ̂_e = (measured angles, sat(ϑ̂)) (METHOD §2.1, §5.3).
+  /// F_T = F_T(ψ, u_t) (method.md §2.2); F_R = F_R(Θ̂_e, u_r, T_m = u_t[0]) with
+  /// Θ̂_e = (measured angles, sat(ϑ̂)) (method.md §2.1, §5.3).
   /// Returns
   ///  - kNonFinite: some input is NaN/Inf (or the update would overflow); the state is untouched;
   ///  - kAttitudeOutOfDomain: the measured attitude is outside D_Θ, F_R is undefined; the
@@ -429,7 +401,7 @@ template <typename S> class HighGainObserver {
 /// A group state is [q̂1 (3), q̂2 (3), σ̂ (3)]: channel i of the group is (x(i), x(3+i), x(6+i)),
 /// i.e. [position, velocity, σ] of x, y, z (translational group, NED, m, m/s, m/s²) or
 /// [angle, rate, σ] of φ, θ, ψ (rotational group, rad, rad/s, rad/s²). For the rotational group
-/// the innovation q − q̂1 is wrapped to [−π, π) (METHOD §5.2: `wrap` for every angle error).
+/// the innovation q − q̂1 is wrapped to [−π, π) (method.md §5.2: `wrap` for every angle error).
 template <typename S> class ContinuousHighGainObserver {
  public:
   using GroupState = Eigen::Matrix<S, 9, 1>;
@@ -480,7 +452,7 @@ template <typename S> class ContinuousHighGainObserver {
   }
 
   /// F_R(Θ̂_e, u_r, T_m) with Θ̂_e = (measured angles, saturated estimated rates of x)
-  /// (METHOD §5.3); the status and zero output of rotational_dynamics outside its domain.
+  /// (method.md §5.3); the status and zero output of rotational_dynamics outside its domain.
   ModelStatus rotational_model_acceleration(const HelicopterParameters<S>& p, const GroupState& x,
                                             const Vec3<S>& euler_meas, const Vec3<S>& u_r, S T_m,
                                             Vec3<S>* F_R) const noexcept {

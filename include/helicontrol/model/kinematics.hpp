@@ -1,4 +1,5 @@
-// Euler-angle kinematics, ZYX convention (METHOD §1, §2.1).
+// Euler-angle kinematics, ZYX convention (method.md §1, §2.1), and the measured Euler rates
+// W(η)⁻¹ ω that the observers and the baselines take from the sensors (method.md §5.3).
 //
 // eta = [phi, theta, psi]; R(eta) = Rz(psi) Ry(theta) Rx(phi) maps body to NED; body rates
 // omega = W(eta) eta_dot. Each angle's sine and cosine is computed once (EulerTrig, with
@@ -7,8 +8,11 @@
 
 #include <Eigen/Geometry>
 
+#include "helicontrol/core/math.hpp"
 #include "helicontrol/core/trig.hpp"
 #include "helicontrol/core/types.hpp"
+#include "helicontrol/model/model_status.hpp"
+#include "helicontrol/model/parameters.hpp"
 
 namespace helicontrol {
 
@@ -38,13 +42,13 @@ template <typename S> Mat3<S> rotation_body_to_ned(const EulerTrig<S>& t) {
   return R;
 }
 
-/// n = R(eta) e3, the body z axis in NED (METHOD §2.2).
+/// n = R(eta) e3, the body z axis in NED (method.md §2.2).
 template <typename S> Vec3<S> body_z_in_ned(const EulerTrig<S>& t) {
   return Vec3<S>(t.cphi * t.sth * t.cpsi + t.sphi * t.spsi, t.cphi * t.sth * t.spsi - t.sphi * t.cpsi,
                  t.cphi * t.cth);
 }
 
-/// W(eta): omega = W eta_dot (METHOD §2.1).
+/// W(eta): omega = W eta_dot (method.md §2.1).
 template <typename S> Mat3<S> euler_rate_matrix(const EulerTrig<S>& t) {
   Mat3<S> W;
   W << S(1), S(0), -t.sth,
@@ -64,7 +68,7 @@ template <typename S> Mat3<S> euler_rate_matrix_inverse(const EulerTrig<S>& t) {
   return Wi;
 }
 
-/// d/dt(W) eta_dot (METHOD §2.1).
+/// d/dt(W) eta_dot (method.md §2.1).
 template <typename S> Vec3<S> euler_rate_matrix_dot_times_rate(const EulerTrig<S>& t, const Vec3<S>& eta_dot) {
   const S dphi = eta_dot(0), dth = eta_dot(1), dpsi = eta_dot(2);
   return Vec3<S>(-t.cth * dth * dpsi,
@@ -73,7 +77,7 @@ template <typename S> Vec3<S> euler_rate_matrix_dot_times_rate(const EulerTrig<S
 }
 
 /// Euler-angle accelerations of a rigid body with principal inertia J = diag(inertia) under body
-/// moment tau: eta_ddot = W^-1 [ J^-1 (tau - omega x J omega) - Wdot eta_dot ] (METHOD §2.1).
+/// moment tau: eta_ddot = W^-1 [ J^-1 (tau - omega x J omega) - Wdot eta_dot ] (method.md §2.1).
 /// Shared by the control model and the truth plant.
 template <typename S>
 Vec3<S> euler_acceleration(const EulerTrig<S>& t, const Mat3<S>& W_inv, const Vec3<S>& inertia,
@@ -82,6 +86,34 @@ Vec3<S> euler_acceleration(const EulerTrig<S>& t, const Mat3<S>& W_inv, const Ve
   const Vec3<S> J_omega = inertia.cwiseProduct(omega);
   const Vec3<S> omega_dot = (tau - omega.cross(J_omega)).cwiseQuotient(inertia);
   return W_inv * (omega_dot - euler_rate_matrix_dot_times_rate(t, eta_dot));
+}
+
+/// Measured Euler rates ϑ = W(η_meas)⁻¹ ω_meas (method.md §5.3) from measured Euler angles
+/// η = [φ, θ, ψ] (rad) and gyro body rates ω (rad/s). Refuses |θ| ≥ a_θ (W singular at ±π/2):
+/// *euler_rate is then zero and kAttitudeOutOfDomain is returned; non-finite inputs give zero and
+/// kNonFinite.
+template <typename S>
+ModelStatus measured_euler_rates(const HelicopterParameters<S>& p, const Vec3<S>& euler, const EulerTrig<S>& t,
+                                 const Vec3<S>& body_rate, Vec3<S>* euler_rate) noexcept {
+  using std::abs;
+  if (!all_finite(euler) || !all_finite(body_rate)) {
+    euler_rate->setZero();
+    return ModelStatus::kNonFinite;
+  }
+  if (!(abs(euler(1)) < p.a_theta)) {
+    euler_rate->setZero();
+    return ModelStatus::kAttitudeOutOfDomain;
+  }
+  *euler_rate = euler_rate_matrix_inverse(t) * body_rate;  // (method.md §2.1, §5.3)
+  return ModelStatus::kOk;
+}
+
+/// As above, with t the sines and cosines of `euler` computed by the caller (the same result).
+/// Computes the trigonometry, then the overload above.
+template <typename S>
+ModelStatus measured_euler_rates(const HelicopterParameters<S>& p, const Vec3<S>& euler, const Vec3<S>& body_rate,
+                                 Vec3<S>* euler_rate) noexcept {
+  return measured_euler_rates(p, euler, EulerTrig<S>(euler), body_rate, euler_rate);
 }
 
 }  // namespace helicontrol

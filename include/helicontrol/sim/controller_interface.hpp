@@ -1,8 +1,8 @@
-// The simulator's side of the controller interface (control/controller.hpp) and an open-loop
+// The simulator's side of the controller interface (interface/controller.hpp) and an open-loop
 // controller. The plant never owns a controller; the simulator (sim/simulator.hpp) assembles the loop.
 #pragma once
 
-#include "helicontrol/control/controller.hpp"
+#include "helicontrol/interface/controller.hpp"
 #include "helicontrol/sim/plant.hpp"
 
 namespace helicontrol {

@@ -18,7 +18,7 @@
 #include <limits>
 
 #include "helicontrol/core/config_error.hpp"
-#include "helicontrol/sim/measurement.hpp"
+#include "helicontrol/interface/measurement.hpp"
 #include "helicontrol/sim/random.hpp"
 #include "helicontrol/sim/sensors.hpp"
 

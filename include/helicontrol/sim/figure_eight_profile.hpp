@@ -1,4 +1,4 @@
-// The tuning flight: a profile distinct from the paper's benchmark (METHOD §7), so that gains tuned
+// The tuning flight: a profile distinct from the paper's benchmark (method.md §7), so that gains tuned
 // on it are not fitted to the flight they are scored on.
 //
 //   segment 0, t < step_time:                 hold at start_position, psi_r = start_yaw
@@ -18,7 +18,7 @@
 #include <cmath>
 #include <cstdint>
 
-#include "helicontrol/sim/reference.hpp"
+#include "helicontrol/interface/reference.hpp"
 
 namespace helicontrol {
 

@@ -1,11 +1,11 @@
-// Flight metrics of a logged closed-loop run (METHOD §7) and the statistics of a paired comparison.
+// Flight metrics of a logged closed-loop run (method.md §7) and the statistics of a paired comparison.
 //
 // Tracking errors are those of the TRUE plant state (LogRow::state) against the reference r_k
 // (LogRow::reference), never of the measurement:
 //
 //   e_x = x - x_r,  e_y = y - y_r,  e_z = z - z_r,  e_psi = wrap(psi - psi_r)   (wrap to [-pi, pi))
 //   rms(e) = sqrt( (1/N) sum_k e_k^2 )
-//   RMSe   = rms(e_x) + rms(e_y) + rms(e_z) + rms(e_psi)                        (METHOD §7, the paper's metric)
+//   RMSe   = rms(e_x) + rms(e_y) + rms(e_z) + rms(e_psi)                        (method.md §7, the paper's metric)
 //
 // over the N logged rows (the whole run), and again over the rows whose time t_k lies outside an
 // excluded window [exclude_from_s, exclude_to_s) (the step transient after the circle start).
@@ -43,7 +43,7 @@ struct MetricsWindow {
 /// themselves are double.
 template <typename S> struct FlightMetrics {
   // Whole run (all rows).
-  double rmse_total = 0.0;  ///< RMSe = rmse_x + rmse_y + rmse_z + rmse_psi (METHOD §7), m + rad
+  double rmse_total = 0.0;  ///< RMSe = rmse_x + rmse_y + rmse_z + rmse_psi (method.md §7), m + rad
   double rmse_x = 0.0;      ///< m
   double rmse_y = 0.0;      ///< m
   double rmse_z = 0.0;      ///< m
@@ -102,7 +102,7 @@ FlightMetrics<S> compute_metrics(const std::vector<LogRow<S>>& rows, const RunRe
     const PlantState<S>& x = row.state;
     const Reference<S>& r = row.reference;
 
-    // Tracking errors of the true state (METHOD §7), heading error wrapped (METHOD §1).
+    // Tracking errors of the true state (method.md §7), heading error wrapped (method.md §1).
     const double e[4] = {
         static_cast<double>(x(PlantIndex::kPosition + 0)) - static_cast<double>(r.position(0)),
         static_cast<double>(x(PlantIndex::kPosition + 1)) - static_cast<double>(r.position(1)),

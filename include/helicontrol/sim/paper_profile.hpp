@@ -1,4 +1,4 @@
-// The paper's flight profile (METHOD §7, Fig. 3): hold at (0, 0, -3.5), circle
+// The paper's flight profile (method.md §7, Fig. 3): hold at (0, 0, -3.5), circle
 // x = 2 cos 0.4 t', y = 2 sin 0.4 t' at z = -4 from t_c (z_r through a critically damped
 // second-order low-pass, omega_n = 2 rad/s), then hold; psi_r = 0. t' = t - t_c, so x_r jumps by
 // 2 m at the circle's start. Derivatives are analytic here (up to the fourth).
@@ -7,7 +7,7 @@
 #include <cmath>
 #include <cstdint>
 
-#include "helicontrol/sim/reference.hpp"
+#include "helicontrol/interface/reference.hpp"
 
 namespace helicontrol {
 
@@ -27,7 +27,7 @@ template <typename S> struct PaperProfile {
   /// The flight segment of tick k: 0 the hold before circle_start, 1 the circle until
   /// circle_end, 2 the hold afterwards. The boundaries are the same comparisons as at(), so a
   /// segment never mixes samples of two branches. Numerical reference derivatives restart here
-  /// (METHOD §7; sim/reference_derivatives.hpp).
+  /// (method.md §7; sim/reference_derivatives.hpp).
   int segment(std::int64_t k) const {
     const S t = S(k) * period;
     if (t < circle_start) return 0;

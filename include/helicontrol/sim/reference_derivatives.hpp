@@ -1,5 +1,5 @@
 // Reference derivatives by backward differences at the control period, as the paper computes them
-// (METHOD §7: "k-fold backward differences at T, restarted at segment switches, up to p_r^(4)").
+// (method.md §7: "k-fold backward differences at T, restarted at segment switches, up to p_r^(4)").
 //
 // For a profile sampled at t_k = k T, the order-n derivative at tick k is
 //
@@ -29,11 +29,11 @@
 #include <cstdint>
 
 #include "helicontrol/core/math.hpp"
-#include "helicontrol/sim/reference.hpp"
+#include "helicontrol/interface/reference.hpp"
 
 namespace helicontrol {
 
-/// How the reference derivatives handed to a controller are obtained (METHOD §7).
+/// How the reference derivatives handed to a controller are obtained (method.md §7).
 enum class ReferenceDerivatives {
   kAnalytic,   ///< the profile's own closed-form derivatives
   kNumerical,  ///< backward differences at the control period, restarted at segment switches (the paper)
@@ -42,15 +42,17 @@ enum class ReferenceDerivatives {
 /// Wraps a profile and, in kNumerical mode, replaces its derivatives by backward differences.
 ///
 /// `Profile` is any copyable type with
-///   Reference<S> operator()(std::int64_t k) const;   // the reference at tick k, t = k T
-///   int segment(std::int64_t k) const;               // the flight segment of tick k
+///
+///     Reference<S> operator()(std::int64_t k) const;   // the reference at tick k, t = k T
+///     int segment(std::int64_t k) const;               // the flight segment of tick k
+///
 /// whose tick-to-time period is the T given here. The wrapper keeps a copy of the profile and no
 /// other state: evaluating tick k evaluates the profile at k, k-1, ..., k-4 (at most five
 /// samples), so ticks may be asked in any order and the result depends on k alone. Nothing
 /// allocates.
 template <typename S, typename Profile> class BackwardDifferenceReference {
  public:
-  static constexpr int kMaxPositionOrder = 4;  ///< up to the snap p_r^(4) (METHOD §7)
+  static constexpr int kMaxPositionOrder = 4;  ///< up to the snap p_r^(4) (method.md §7)
   static constexpr int kMaxYawOrder = 2;       ///< up to psi_r''
 
   /// `T` is the control period in s (> 0; a debug assert), equal to the profile's own period.

@@ -4,7 +4,7 @@
 // controller the same wind and sensor noise (sim/random.hpp streams), so runs are paired.
 //
 // Two scenarios ship (docs/scenarios.md, examples/scenarios/*.json):
-//  - paper_benchmark(): the Table I flight of METHOD §7 (hold, circle from 42 s to 100 s, hold),
+//  - paper_benchmark(): the Table I flight of method.md §7 (hold, circle from 42 s to 100 s, hold),
 //    120 s, perturbed plant, breeze with Dryden turbulence and two gusts, sensor noise, seeds 1-5;
 //  - tuning(): a different flight (a step, then a figure-eight), another member of the
 //    uncertainty set, other wind and other seeds, on which every controller's gains are tuned.
@@ -33,7 +33,7 @@ template <typename S> struct HoldProfile {
 enum class ProfileKind { kPaper, kFigureEight, kHold };
 
 /// The scenario's reference: one of the profiles, with analytic or backward-difference
-/// derivatives (METHOD §7). Evaluated per tick; no allocation.
+/// derivatives (method.md §7). Evaluated per tick; no allocation.
 template <typename S> struct ScenarioReference {
   ProfileKind kind = ProfileKind::kPaper;
   PaperProfile<S> paper;
@@ -184,7 +184,7 @@ template <typename S> struct Scenario {
     return simulation_config(seeds.front()).validate();
   }
 
-  /// The Table I flight (METHOD §7), fixed before any controller was run on it.
+  /// The Table I flight (method.md §7), fixed before any controller was run on it.
   static Scenario paper_benchmark() {
     Scenario s;
     s.duration_s = S(120);

@@ -1,5 +1,5 @@
 // Sensor suite sampled once per control tick (250 Hz): position, velocity, Euler angles and
-// gyro body rates (METHOD §5.3, §7; docs/environment.md, "Sensors").
+// gyro body rates (method.md §5.3, §7; docs/environment.md, "Sensors").
 //
 // Per channel group g (position, velocity, euler, body_rate) and axis i, at sample k:
 //   m_k     = x_k + b_i + r_k + sigma_i eta_k            (eta ~ N(0, 1), white)
@@ -26,10 +26,19 @@
 #include "helicontrol/core/config_error.hpp"
 #include "helicontrol/core/math.hpp"
 #include "helicontrol/core/types.hpp"
-#include "helicontrol/sim/measurement.hpp"
+#include "helicontrol/interface/measurement.hpp"
 #include "helicontrol/sim/random.hpp"
 
 namespace helicontrol {
+
+/// The true state handed to the sensor models at one control tick. The simulator fills it from
+/// the plant state; body_rate is computed there as omega = W(eta) eta_dot (method.md §2.1, §5.3).
+template <typename S> struct TruthSample {
+  Vec3<S> position = Vec3<S>::Zero();   ///< position of the centre of gravity, NED, m
+  Vec3<S> velocity = Vec3<S>::Zero();   ///< velocity relative to the ground, NED, m/s
+  Vec3<S> euler = Vec3<S>::Zero();      ///< [phi, theta, psi], ZYX Euler angles, rad
+  Vec3<S> body_rate = Vec3<S>::Zero();  ///< angular velocity in body axes [p, q, r], rad/s
+};
 
 /// Largest supported sensor delay, ticks (ring buffer capacity kMaxSensorDelayTicks + 1).
 constexpr int kMaxSensorDelayTicks = 8;

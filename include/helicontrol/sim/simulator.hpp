@@ -99,7 +99,7 @@ template <typename S> class Simulator {
     return solve_plant_trim(plant_, r.position, r.yaw, mean.velocity_ned(-r.position(2)));
   }
 
-  /// Runs config().ticks ticks from x0. `reference` is a callable int64 tick -> Reference<S>.
+  /// Runs config().ticks ticks from x0. `reference` is a callable int64 tick -> `Reference<S>`.
   /// `log` (optional) must have room for the run to keep every row.
   template <typename ReferenceFn>
   RunResult run(Controller<S>& controller, ReferenceFn&& reference, const PlantState<S>& x0,

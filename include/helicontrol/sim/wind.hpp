@@ -1,5 +1,5 @@
 // Wind for the simulator: MIL-F-8785C low-altitude mean wind with log shear, Dryden turbulence
-// and 1 - cos discrete gusts (METHOD §7; docs/environment.md gives the derivations).
+// and 1 - cos discrete gusts (method.md §7; docs/environment.md gives the derivations).
 //
 //   total wind (NED, m/s) = mean(h) + turbulence(h, V) + sum of gusts(t)
 //
@@ -8,7 +8,7 @@
 //
 // One WindField::step per control tick:
 //   1. h = -position.z; mean = MeanWind::velocity_ned(h)                         (log shear)
-//   2. airspeed = |velocity - mean|; V = max(airspeed, U(h), speed_floor)       (METHOD §7)
+//   2. airspeed = |velocity - mean|; V = max(airspeed, U(h), speed_floor)       (method.md §7)
 //   3. advance the Dryden states once with dt (5 normal draws: u 1, v 2, w 2; the first draw of
 //      v and of w is its element 1), rotate the wind-axes components [u, v, w] into NED
 //   4. gusts at t = tick * dt (integer tick, never accumulated time)
@@ -65,7 +65,7 @@ enum class WindStatus {
   kInvalidTimeStep,  ///< dt not finite or <= 0: nothing advanced, the previous values returned
 };
 
-// ---- Dryden scale lengths and intensities (MIL-F-8785C low altitude, METHOD §7) --------------
+// ---- Dryden scale lengths and intensities (MIL-F-8785C low altitude, method.md §7) --------------
 
 /// Altitude (m) converted to feet and clamped to [10, 1000] ft; a non-finite altitude gives 10 ft.
 template <typename S> S dryden_altitude_ft(S altitude_m) {
@@ -131,7 +131,7 @@ template <typename S> S gamma_p_int(int n, S x) noexcept {
 
 // ---- mean wind --------------------------------------------------------------------------------
 
-/// 8785C mean wind with the logarithmic shear profile (METHOD §7):
+/// 8785C mean wind with the logarithmic shear profile (method.md §7):
 ///   U(h) = W20 ln(h / z0) / ln(20 / z0),   h, z0 in ft, z0 = 0.15 ft,
 /// with h clamped below at 10 ft (the 8785C low-altitude floor; U(10 ft) = 0.858 W20) and U
 /// never negative. No upper clamp (the profile grows slowly above 20 ft).
@@ -223,7 +223,7 @@ template <typename S> struct DrydenParameters {
   }
 };
 
-/// Dryden turbulence, MIL-F-8785C low-altitude form (METHOD §7), discretised exactly.
+/// Dryden turbulence, MIL-F-8785C low-altitude form (method.md §7), discretised exactly.
 ///
 /// Spectra (one-sided, V the effective speed):
 ///   H_u = sigma_u sqrt(2 L_u / (pi V)) / (1 + (L_u/V) s)
@@ -238,7 +238,7 @@ template <typename S> struct DrydenParameters {
 ///    (the Van Loan integral in closed form, P the regularised incomplete gamma function),
 ///    x+ = Phi x + chol(Q) [eta1, eta2]^T. The stationary covariance is
 ///    P_inf = [[1/4, 1/4], [1/4, 1/2]] and c P_inf c^T = 1 exactly, so the output variance is
-///    sigma^2 (the factor pi of the one-sided normalisation is absorbed: METHOD §7's note).
+///    sigma^2 (the factor pi of the one-sided normalisation is absorbed: method.md §7's note).
 ///    Autocorrelation: R_v(xi) = sigma_v^2 (1 - xi / (2 L_v)) e^{-xi / L_v}, xi = V tau.
 /// Because the states are normalised, a change of V or h between steps changes only the
 /// correlation time, never the state's variance.
@@ -268,7 +268,7 @@ template <typename S> class DrydenTurbulence {
   S sigma_v(S altitude_m) const { return sigma_u(altitude_m); }
   S sigma_w(S /*altitude_m*/) const { return p_.turbulence_scale * dryden_sigma_w(p_.w20_mps); }
 
-  /// V = max(airspeed, U(h), speed_floor), m/s (METHOD §7's hover floor).
+  /// V = max(airspeed, U(h), speed_floor), m/s (method.md §7's hover floor).
   S effective_speed(S airspeed_mps, S altitude_m) const {
     return effective_speed_given_mean(airspeed_mps, mean_.speed(altitude_m));
   }
@@ -452,7 +452,7 @@ enum class GustShape {
   kRampHold,
 };
 
-/// A 1 - cos discrete gust (METHOD §7), defined in time. 8785C defines it over distance d_m:
+/// A 1 - cos discrete gust (method.md §7), defined in time. 8785C defines it over distance d_m:
 /// at speed V use rise_s = d_m / V. With t' = t - start_s:
 ///   v(t) = 0                              t' < 0
 ///   v(t) = (A/2) (1 - cos(pi t' / d))     0 <= t' < d        (d = rise_s)
@@ -555,7 +555,7 @@ template <typename S> struct WindParameters {
   }
 };
 
-/// Mean wind + Dryden turbulence + discrete gusts (METHOD §7). One object per run; reset()
+/// Mean wind + Dryden turbulence + discrete gusts (method.md §7). One object per run; reset()
 /// restarts it. Draw from a dedicated stream, e.g. Rng::stream(run_seed, RngStreams::kWind).
 template <typename S> class WindField {
  public:

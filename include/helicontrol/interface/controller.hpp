@@ -1,14 +1,16 @@
 // The interface shared by every controller of the library (DI-ENMPC and the baselines) and the
-// simulator that drives them, and the status word every controller reports (all bits of all
-// controllers are defined here; docs/safety.md states the contract behind them).
+// simulator or autopilot that drives them: the command a controller returns, the status bits all
+// controllers share, and the abstract Controller. Each controller's own status bits (1..5) live
+// with that controller (DiEnmpcStatus in control/di_enmpc.hpp, BaselineStatus in
+// control/baseline_core.hpp); docs/safety.md states the contract behind them.
 #pragma once
 
 #include <array>
 #include <cstdint>
 
 #include "helicontrol/core/types.hpp"
-#include "helicontrol/sim/measurement.hpp"
-#include "helicontrol/sim/reference.hpp"
+#include "helicontrol/interface/measurement.hpp"
+#include "helicontrol/interface/reference.hpp"
 
 namespace helicontrol {
 
@@ -16,8 +18,8 @@ namespace helicontrol {
 constexpr int kMaxDiagnostics = 24;
 
 /// Status bits every controller shares (ControlCommand::status). Bit 0 and bits 8..14 belong to
-/// the input check of control/measurement_check.hpp; bits 1..5 are controller-specific
-/// (DiEnmpcStatus, BaselineStatus below).
+/// the input check of control/measurement_check.hpp; bits 1..5 mean what each
+/// controller's own status struct says.
 ///
 /// A rejected tick sets kMeasurementRejected and one bit per bad field group: which group was
 /// non-finite or outside its plausibility limit, or kAttitudeOutOfDomain for a finite attitude
@@ -36,25 +38,6 @@ struct ControllerStatus {
   /// Every field-group bit (kBadPosition .. kAttitudeOutOfDomain).
   static constexpr std::uint32_t kInputGroups =
       kBadPosition | kBadVelocity | kBadEuler | kBadBodyRate | kBadReference | kAttitudeOutOfDomain;
-};
-
-/// Status bits of DiEnmpcController::step (control/di_enmpc.hpp): the shared bits and these.
-struct DiEnmpcStatus : ControllerStatus {
-  static constexpr std::uint32_t kTranslationalRefused = 1u << 1; ///< model refused the DI point
-  static constexpr std::uint32_t kRotationalRefused = 1u << 2;
-  static constexpr std::uint32_t kTranslationalOnLimit = 1u << 3; ///< some u_t element on its box
-  static constexpr std::uint32_t kRotationalOnLimit = 1u << 4;
-  static constexpr std::uint32_t kObserverHeld = 1u << 5;         ///< EHGO refused its inputs
-};
-
-/// Status bits of the baselines' step (EnmpcDobController, DobCsmcController;
-/// control/baseline_core.hpp): the shared bits and these.
-struct BaselineStatus : ControllerStatus {
-  static constexpr std::uint32_t kDecouplingSingular = 1u << 1;   ///< G not invertible: v1 = 0, u_r held
-  static constexpr std::uint32_t kRotationalSingular = 1u << 2;   ///< affine model refused or B_R singular: u_r held
-  static constexpr std::uint32_t kThrustOnLimit = 1u << 3;        ///< ζ1 clamped to T_min or M_t
-  static constexpr std::uint32_t kRotationalOnLimit = 1u << 4;    ///< some u_r element saturated at ±M_r
-  static constexpr std::uint32_t kObserverHeld = 1u << 5;         ///< DOB refused its inputs
 };
 
 /// What a controller decided at one tick. Inputs are ordered as the plant's:
