@@ -1,13 +1,13 @@
-// DOB-CSMC baseline (METHOD §6): continuous sliding-mode control of the dynamically extended
+// DOB-CSMC baseline (method.md §6): continuous sliding-mode control of the dynamically extended
 // affine model, with the disturbance observer compensating the matched (d_η) and mismatched
 // (d_p, through E2) disturbances. Everything but the virtual control is shared with ENMPC in
 // control/baseline_core.hpp (docs/baselines.md).
 //
-//   s   = E3 + 3λ E2 + 3λ² E1 + λ³ E0                          per axis (METHOD §6)
-//   ṡ   = −c1 s − c2 |s|^½ sign(s)                              continuous reaching law (METHOD §6)
+//   s   = E3 + 3λ E2 + 3λ² E1 + λ³ E0                          per axis (method.md §6)
+//   ṡ   = −c1 s − c2 |s|^½ sign(s)                              continuous reaching law (method.md §6)
 //   ν_p = p_r⁽⁴⁾ − 3λ E3 − 3λ² E2 − λ³ E1 − c1 s − c2 |s|^½ sign(s)
 //   s_ψ = ė_ψ + λ_ψ e_ψ
-//   ν_ψ = ψ̈_r − λ_ψ ė_ψ − c1ψ s_ψ − c2ψ |s_ψ|^½ sign(s_ψ)        (METHOD §6)
+//   ν_ψ = ψ̈_r − λ_ψ ė_ψ − c1ψ s_ψ − c2ψ |s_ψ|^½ sign(s_ψ)        (method.md §6)
 //
 // On s = 0 the error obeys (d/dt + λ)³ E0 = 0 (triple pole at −λ); the linear part of the
 // reaching law adds a pole at −c1.
@@ -33,38 +33,22 @@
 
 namespace helicontrol {
 
-/// Parameters of the DOB-CSMC baseline (METHOD §6). A plain aggregate: every field may be set.
-template <typename S> struct DobCsmcParameters {
-  HelicopterParameters<S> model = HelicopterParameters<S>::nominal();  ///< nominal control model
-  S T = S(0.004);         ///< sampling period, s (250 Hz)
+/// Parameters of the DOB-CSMC baseline (method.md §6). A plain aggregate: every field may be set.
+/// DOB-CSMC's parameters: those both baselines share (model, T, DOB, limits, input check;
+/// BaselineCoreParameters) and the sliding surface and reaching law.
+template <typename S> struct DobCsmcParameters : BaselineCoreParameters<S> {
   S lambda = S(1.5);      ///< sliding-surface pole λ of the position axes, 1/s
   S c1 = S(2);            ///< linear reaching gain, 1/s
   S c2 = S(1);            ///< square-root reaching gain, (m/s³)^½ / s
   S lambda_psi = S(4);    ///< sliding-surface pole of the yaw axis, 1/s
   S c1_psi = S(4);        ///< linear reaching gain of yaw, 1/s
   S c2_psi = S(1);        ///< square-root reaching gain of yaw, (rad/s)^½ / s
-  DisturbanceObserverParams<S> dob = DisturbanceObserverParams<S>::nominal();  ///< L_p = 2, L_η = 10 1/s
-  S M_t = S(18);          ///< main-rotor thrust limit, N
-  Vec3<S> M_r = Vec3<S>(S(5), S(kPi<double> / 6), S(kPi<double> / 6));  ///< limits of [T_t (N), a1s, b1s (rad)]
-  S T_min_fraction = S(0.2);  ///< thrust floor T_min = fraction * m g (METHOD §2.2)
-  InputCheckParameters<S> input_check;  ///< plausibility limits and degraded threshold (docs/safety.md)
 
-  /// The METHOD §6 starting values (equal to the defaults).
+  /// The method.md §6 starting values (equal to the defaults).
   static DobCsmcParameters paper() { return DobCsmcParameters{}; }
 
-  S T_min() const { return T_min_fraction * model.m * model.g; }
-
-  BaselineCoreParameters<S> core() const {
-    BaselineCoreParameters<S> c;
-    c.model = model;
-    c.T = T;
-    c.dob = dob;
-    c.M_t = M_t;
-    c.M_r = M_r;
-    c.T_min_fraction = T_min_fraction;
-    c.input_check = input_check;
-    return c;
-  }
+  /// The shared part, as the controllers' common core takes it.
+  const BaselineCoreParameters<S>& core() const { return *this; }
 
   /// First broken rule, "dob_csmc.<field> = <value>: <rule>" (the model keeps "model.*").
   ConfigError validate() const {
@@ -78,12 +62,12 @@ template <typename S> struct DobCsmcParameters {
         .non_negative("dob_csmc.c2_psi", c2_psi);
     if (!c.result().ok()) return c.result();
     // On the surface the error has a triple pole at −λ, the linear reaching law adds −c1 (and −λ_ψ,
-    // −c1ψ for yaw; METHOD §6): each sampled at T needs |1 − T pole| < 1, i.e. pole T < 2.
+    // −c1ψ for yaw; method.md §6): each sampled at T needs |1 − T pole| < 1, i.e. pole T < 2.
     const auto sampled = [&](const char* field, S pole) {
       char rule[128];
-      std::snprintf(rule, sizeof rule, "pole T = %.6g must be < 2 (sampled error dynamics at T = %.6g s, METHOD §6)",
-                    static_cast<double>(pole * T), static_cast<double>(T));
-      c.rule(pole * T < S(2), field, static_cast<double>(pole), rule);
+      std::snprintf(rule, sizeof rule, "pole T = %.6g must be < 2 (sampled error dynamics at T = %.6g s, method.md §6)",
+                    static_cast<double>(pole * this->T), static_cast<double>(this->T));
+      c.rule(pole * this->T < S(2), field, static_cast<double>(pole), rule);
     };
     sampled("dob_csmc.lambda", lambda);
     sampled("dob_csmc.c1", c1);
@@ -93,11 +77,11 @@ template <typename S> struct DobCsmcParameters {
   }
 };
 
-/// c1 s + c2 |s|^½ sign(s), the reaching term of METHOD §6 (elementwise for vectors).
+/// c1 s + c2 |s|^½ sign(s), the reaching term of method.md §6 (elementwise for vectors).
 template <typename S> S csmc_reaching(S s, S c1, S c2) noexcept {
   using std::abs;
   using std::sqrt;
-  return c1 * s + c2 * sqrt(abs(s)) * sign(s);  // (METHOD §6)
+  return c1 * s + c2 * sqrt(abs(s)) * sign(s);  // (method.md §6)
 }
 
 /// The DOB-CSMC baseline. Build with create(); reset() before the first step.
@@ -134,14 +118,14 @@ template <typename S> class DobCsmcController final : public Controller<S> {
           const S l = p.lambda, l2 = l * l, l3 = l2 * l;
           Vec4<S> nu;
           for (int i = 0; i < 3; ++i) {
-            // s = E3 + 3λ E2 + 3λ² E1 + λ³ E0 (METHOD §6)
+            // s = E3 + 3λ E2 + 3λ² E1 + λ³ E0 (method.md §6)
             const S s = D.E3(i) + S(3) * l * D.E2(i) + S(3) * l2 * D.E1(i) + l3 * D.E0(i);
-            // ν_p = p_r⁽⁴⁾ − 3λ E3 − 3λ² E2 − λ³ E1 − c1 s − c2 |s|^½ sign(s) (METHOD §6)
+            // ν_p = p_r⁽⁴⁾ − 3λ E3 − 3λ² E2 − λ³ E1 − c1 s − c2 |s|^½ sign(s) (method.md §6)
             nu(i) = ref.snap(i) - S(3) * l * D.E3(i) - S(3) * l2 * D.E2(i) - l3 * D.E1(i) -
                     csmc_reaching(s, p.c1, p.c2);
             s_out(i) = s;
           }
-          // s_ψ = ė_ψ + λ_ψ e_ψ;  ν_ψ = ψ̈_r − λ_ψ ė_ψ − c1ψ s_ψ − c2ψ |s_ψ|^½ sign(s_ψ) (METHOD §6)
+          // s_ψ = ė_ψ + λ_ψ e_ψ;  ν_ψ = ψ̈_r − λ_ψ ė_ψ − c1ψ s_ψ − c2ψ |s_ψ|^½ sign(s_ψ) (method.md §6)
           const S s_psi = D.e_psi_dot + p.lambda_psi * D.e_psi;
           nu(3) = ref.yaw_acceleration - p.lambda_psi * D.e_psi_dot - csmc_reaching(s_psi, p.c1_psi, p.c2_psi);
           s_out(3) = s_psi;

@@ -1,14 +1,14 @@
-// ENMPC baseline (METHOD §6; Liu, Chen & Andrews 2012): explicit NMPC of the dynamically
+// ENMPC baseline (method.md §6; Liu, Chen & Andrews 2012): explicit NMPC of the dynamically
 // extended affine model with disturbance observers for the matched (d_η) and mismatched (d_p)
 // disturbances. Everything but the virtual control is shared with DOB-CSMC in
 // control/baseline_core.hpp (docs/baselines.md).
 //
-//   ν_p = p_r⁽⁴⁾ − K3 E3 − K2 E2 − K1 E1 − K0 E0   per axis, ρ = 4 gains of horizon H_t (METHOD §6, §5.1)
-//   ν_ψ = ψ̈_r − K1ψ ė_ψ − K0ψ e_ψ                   ρ = 2 gains of horizon H_r (METHOD §6, §5.1)
+//   ν_p = p_r⁽⁴⁾ − K3 E3 − K2 E2 − K1 E1 − K0 E0   per axis, ρ = 4 gains of horizon H_t (method.md §6, §5.1)
+//   ν_ψ = ψ̈_r − K1ψ ė_ψ − K0ψ e_ψ                   ρ = 2 gains of horizon H_r (method.md §6, §5.1)
 //
 // The gains come from enmpc_gains<ρ, r>(H): r = 0 gives K_i = c_i H^(i−4),
 // c = [216/5, 36, 108/7, 9/2] (poles for H = 1 s: −2.01 ± 1.07j, −0.24 ± 2.88j, lightly damped);
-// r_t = 1 gives c = [360, 1440/7, 405/7, 10] (METHOD §5.1). The yaw loop always uses r = 0.
+// r_t = 1 gives c = [360, 1440/7, 405/7, 10] (method.md §5.1). The yaw loop always uses r = 0.
 //
 // One tick, in order (BaselineCore::step, control/baseline_core.hpp):
 //   0. reject non-finite or out-of-domain measurements/references (hold the last command)
@@ -29,35 +29,19 @@
 
 namespace helicontrol {
 
-/// Parameters of the ENMPC baseline (METHOD §6). A plain aggregate: every field may be set.
-template <typename S> struct EnmpcDobParameters {
-  HelicopterParameters<S> model = HelicopterParameters<S>::nominal();  ///< nominal control model
-  S T = S(0.004);       ///< sampling period, s (250 Hz)
-  S H_t = S(1.0);       ///< translational ENMPC horizon, s (ρ = 4, METHOD §6)
-  S H_r = S(0.275);     ///< yaw ENMPC horizon, s (ρ = 2, METHOD §6)
-  int r_t = 0;          ///< control order of the translational gains, 0 or 1 (METHOD §5.1, §6)
-  DisturbanceObserverParams<S> dob = DisturbanceObserverParams<S>::nominal();  ///< L_p = 2, L_η = 10 1/s
-  S M_t = S(18);        ///< main-rotor thrust limit, N (only T_m is an input of the baselines)
-  Vec3<S> M_r = Vec3<S>(S(5), S(kPi<double> / 6), S(kPi<double> / 6));  ///< limits of [T_t (N), a1s, b1s (rad)]
-  S T_min_fraction = S(0.2);  ///< thrust floor T_min = fraction * m g (METHOD §2.2)
-  InputCheckParameters<S> input_check;  ///< plausibility limits and degraded threshold (docs/safety.md)
+/// Parameters of the ENMPC baseline (method.md §6). A plain aggregate: every field may be set.
+/// ENMPC+DOB's parameters: those both baselines share (model, T, DOB, limits, input check;
+/// BaselineCoreParameters) and the ENMPC horizons.
+template <typename S> struct EnmpcDobParameters : BaselineCoreParameters<S> {
+  S H_t = S(1.0);       ///< translational ENMPC horizon, s (ρ = 4, method.md §6)
+  S H_r = S(0.275);     ///< yaw ENMPC horizon, s (ρ = 2, method.md §6)
+  int r_t = 0;          ///< control order of the translational gains, 0 or 1 (method.md §5.1, §6)
 
-  /// The METHOD §6 values (equal to the defaults).
+  /// The method.md §6 values (equal to the defaults).
   static EnmpcDobParameters paper() { return EnmpcDobParameters{}; }
 
-  S T_min() const { return T_min_fraction * model.m * model.g; }
-
-  BaselineCoreParameters<S> core() const {
-    BaselineCoreParameters<S> c;
-    c.model = model;
-    c.T = T;
-    c.dob = dob;
-    c.M_t = M_t;
-    c.M_r = M_r;
-    c.T_min_fraction = T_min_fraction;
-    c.input_check = input_check;
-    return c;
-  }
+  /// The shared part, as the controllers' common core takes it.
+  const BaselineCoreParameters<S>& core() const { return *this; }
 
   /// First broken rule, "enmpc.<field> = <value>: <rule>" (the model keeps "model.*").
   ConfigError validate() const {
@@ -69,9 +53,9 @@ template <typename S> struct EnmpcDobParameters {
     const auto K_r = enmpc_gains<2, 0>(H_r, "enmpc.H_r");
     c.merge(K_t.error()).merge(K_r.error());
     if (!c.result().ok()) return c.result();
-    // The error dynamics of ν_p and ν_ψ (METHOD §5.1, §6) sampled at T.
-    c.merge(validate_sampled_error_dynamics<4>(K_t.value(), T, "enmpc.H_t", H_t));
-    c.merge(validate_sampled_error_dynamics<2>(K_r.value(), T, "enmpc.H_r", H_r));
+    // The error dynamics of ν_p and ν_ψ (method.md §5.1, §6) sampled at T.
+    c.merge(validate_sampled_error_dynamics<4>(K_t.value(), this->T, "enmpc.H_t", H_t));
+    c.merge(validate_sampled_error_dynamics<2>(K_r.value(), this->T, "enmpc.H_r", H_r));
     return c.result();
   }
 };
@@ -86,9 +70,9 @@ template <typename S> class EnmpcDobController final : public Controller<S> {
     if (!e.ok()) return e;
     auto core = BaselineCore<S>::create(p.core(), "enmpc.");
     if (!core.ok()) return core.error();
-    const Vec4<S> K_t = p.r_t == 0 ? Vec4<S>(enmpc_gains<4, 0>(p.H_t).value())   // (METHOD §5.1, §6)
+    const Vec4<S> K_t = p.r_t == 0 ? Vec4<S>(enmpc_gains<4, 0>(p.H_t).value())   // (method.md §5.1, §6)
                                    : Vec4<S>(enmpc_gains<4, 1>(p.H_t).value());
-    const Vec2<S> K_r = enmpc_gains<2, 0>(p.H_r).value();                        // (METHOD §5.1, §6)
+    const Vec2<S> K_r = enmpc_gains<2, 0>(p.H_r).value();                        // (method.md §5.1, §6)
     return EnmpcDobController(p, core.value(), K_t, K_r);
   }
 
@@ -96,9 +80,9 @@ template <typename S> class EnmpcDobController final : public Controller<S> {
   const BaselineCore<S>& core() const noexcept { return core_; }
   /// Consecutive rejected ticks, rejections since reset() and the degraded threshold.
   const RejectionCounter& rejections() const noexcept { return core_.rejections(); }
-  /// [K0, K1, K2, K3] of ν_p (METHOD §6).
+  /// [K0, K1, K2, K3] of ν_p (method.md §6).
   const Vec4<S>& translational_gains() const noexcept { return K_t_; }
-  /// [K0ψ, K1ψ] of ν_ψ (METHOD §6).
+  /// [K0ψ, K1ψ] of ν_ψ (method.md §6).
   const Vec2<S>& yaw_gains() const noexcept { return K_r_; }
 
   void reset(const Measurement<S>& y0) noexcept override { core_.reset(y0); }
@@ -110,9 +94,9 @@ template <typename S> class EnmpcDobController final : public Controller<S> {
         y, r,
         [&K, &Kr](const BaselineOutputDerivatives<S>& D, const Reference<S>& ref, S*) noexcept {
           Vec4<S> nu;
-          // ν_p = p_r⁽⁴⁾ − K3 E3 − K2 E2 − K1 E1 − K0 E0, per axis (METHOD §6, gains §5.1)
+          // ν_p = p_r⁽⁴⁾ − K3 E3 − K2 E2 − K1 E1 − K0 E0, per axis (method.md §6, gains §5.1)
           nu.template head<3>() = ref.snap - K(3) * D.E3 - K(2) * D.E2 - K(1) * D.E1 - K(0) * D.E0;
-          // ν_ψ = ψ̈_r − K1ψ ė_ψ − K0ψ e_ψ (METHOD §6, gains §5.1)
+          // ν_ψ = ψ̈_r − K1ψ ė_ψ − K0ψ e_ψ (method.md §6, gains §5.1)
           nu(3) = ref.yaw_acceleration - Kr(1) * D.e_psi_dot - Kr(0) * D.e_psi;
           return nu;
         },
