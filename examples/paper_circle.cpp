@@ -1,5 +1,5 @@
 // DI-ENMPC on the paper's circle: hold at (0, 0, -3.5) until t_c, then x = 2 cos 0.4t',
-// y = 2 sin 0.4t', z -> -4 through a second-order low-pass, psi = 0 (METHOD §7).
+// y = 2 sin 0.4t', z -> -4 through a second-order low-pass, psi = 0 (method.md §7).
 //
 //   paper_circle [out.csv] [preset: paper-fixed | paper | tuned] [seconds] [t_c]
 //   scripts/plot_flight.sh out.csv out.png

@@ -1,6 +1,6 @@
 // Prints the time-scale report of eq. (26) / Remark 2 for the shipped DI-ENMPC presets, with the
 // effective time constants of both dynamic inversions at hover and the explicit-Euler stiffness
-// T lambda_max (METHOD §5.2, §5.5). docs/di_enmpc.md quotes this output.
+// T lambda_max (method.md §5.2, §5.5). docs/di_enmpc.md quotes this output.
 //
 //   time_scales
 #include <cstdio>

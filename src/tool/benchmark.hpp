@@ -165,7 +165,7 @@ struct TuneResult {
 enum class PlantAggregate { kWorst, kMean };
 
 /// The corner plants of the multi-plant tuning (docs/robustness.md, "Robust tuning"): the tuning
-/// scenario with its plant's hub stiffness K_beta in {0, 2} N m/rad (METHOD §3's range) and every
+/// scenario with its plant's hub stiffness K_beta in {0, 2} N m/rad (method.md §3's range) and every
 /// actuator lag x {0.5, 2}, all else (mass, inertia, wind, seeds, flight) the tuning scenario's.
 /// Not the campaigns' plants or seeds.
 inline std::vector<Scenario<double>> corner_plants(const Scenario<double>& tuning) {

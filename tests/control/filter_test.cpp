@@ -1,4 +1,4 @@
-// Tests of filter/saturation.hpp and filter/low_pass.hpp (METHOD §5.4, eq. 36).
+// Tests of filter/saturation.hpp and filter/low_pass.hpp (method.md §5.4, eq. 36).
 #include "helicontrol/filter/low_pass.hpp"
 #include "helicontrol/filter/saturation.hpp"
 
@@ -19,7 +19,7 @@ const double kInf = std::numeric_limits<double>::infinity();
 
 SymmetricSaturation<double, 3> paper_M_r() {
   SymmetricSaturationParams<double, 3> p;
-  p.M = Eigen::Vector3d(5.0, kPiD / 6.0, kPiD / 6.0);  // M_r (METHOD §5.6)
+  p.M = Eigen::Vector3d(5.0, kPiD / 6.0, kPiD / 6.0);  // M_r (method.md §5.6)
   return SymmetricSaturation<double, 3>::create(p).value_or_throw();
 }
 
@@ -195,7 +195,7 @@ TEST(LowPass, StepResponseEqualsClosedForm) {
 
 TEST(LowPass, PerElementAlphaAndEq36) {
   LowPassParams<double, 3> p;
-  p.alpha = Eigen::Vector3d(0.15, 0.15, 0.95);  // alpha_t (METHOD §5.6)
+  p.alpha = Eigen::Vector3d(0.15, 0.15, 0.95);  // alpha_t (method.md §5.6)
   const Eigen::Vector3d C0(10.79, 0.0, 0.0);
   auto f = LowPass<double, 3>::create(p, C0).value_or_throw();
   EXPECT_EQ(f.value(), C0);
@@ -269,7 +269,7 @@ TEST(LowPassTimeConstant, RoundTripAndPaperValues) {
     EXPECT_NEAR(a, 1.0 - std::exp(-T / tau), 1e-15);
     EXPECT_NEAR(time_constant_from_alpha(a, T).value_or_throw(), tau, 1e-12 * tau);
   }
-  // alpha_r = 0.02 is a lag of about 0.2 s (METHOD §5.6), alpha_t = 0.15 about 25 ms.
+  // alpha_r = 0.02 is a lag of about 0.2 s (method.md §5.6), alpha_t = 0.15 about 25 ms.
   EXPECT_NEAR(time_constant_from_alpha(0.02, T).value_or_throw(), 0.1979933, 1e-7);
   EXPECT_NEAR(time_constant_from_alpha(0.15, T).value_or_throw(), 0.0246125, 1e-7);
   EXPECT_EQ(alpha_from_time_constant(0.0, T).value_or_throw(), 1.0);

@@ -1,4 +1,4 @@
-// DI-ENMPC on the truth plant (METHOD §5): hold and circle with model uncertainty, wind and sensor
+// DI-ENMPC on the truth plant (method.md §5): hold and circle with model uncertainty, wind and sensor
 // noise; the paper's literal explicit-Euler DI diverging at 250 Hz; construction-time refusals.
 #include <cmath>
 

@@ -1,4 +1,4 @@
-// Tests of sim/wind.hpp: 8785C formulas and oracles (METHOD §7), exact discretisation,
+// Tests of sim/wind.hpp: 8785C formulas and oracles (method.md §7), exact discretisation,
 // stationary statistics, autocorrelations, gust shapes, determinism and validation.
 #include <gtest/gtest.h>
 
@@ -88,7 +88,7 @@ TEST(Dryden, LengthsAndIntensitiesFollowThe8785CFormulas) {
 }
 
 TEST(Dryden, OraclesAtTenMetres) {
-  // METHOD §7: L_u = L_v ~ 67 m, L_w = 10 m; sigma_w = 0.77 / 1.54 / 2.31 m/s,
+  // method.md §7: L_u = L_v ~ 67 m, L_w = 10 m; sigma_w = 0.77 / 1.54 / 2.31 m/s,
   // sigma_u = sigma_v = 1.46 / 2.91 / 4.37 m/s (to the printed digits).
   EXPECT_NEAR(DrydenTurbulence<double>::length_u(10.0), 67.0, 0.5);
   EXPECT_NEAR(DrydenTurbulence<double>::length_v(10.0), 67.0, 0.5);

@@ -9,7 +9,7 @@
 //     governed_reference_acceleration().
 // Two are design rules that choose parameters before construction (no run-time effect):
 //   - robust_hub_stiffness(): the hub stiffness K_beta put into the control model, chosen to
-//     centre the unknown flapping-moment gain of a plant with K_beta in [0, K_max] (METHOD §2.1, §3);
+//     centre the unknown flapping-moment gain of a plant with K_beta in [0, K_max] (method.md §2.1, §3);
 //   - servo_aware_eps_r(): the rotational horizon eps_r (eq. 10) from the actuator lag and the
 //     range of that gain error, for a wanted phase margin of the attitude loop (Remark 3).
 #pragma once

@@ -1,12 +1,12 @@
 // Dynamic inversion (DI) as fast input dynamics (paper eqs. (8), (11), output-feedback form (15);
-// METHOD §5.2): the DI state u follows
+// method.md §5.2): the DI state u follows
 //
 //     E u_dot = -A_u^T F(u),      A_u = dF/du,
 //
 // which drives the optimality residual F (eqs. (5), (9)) to zero. E = eps3 I for the rotational
-// DI, E = E2 = diag(eps2_z, eps2_xy, eps2_xy) for the translational DI (METHOD §5.2 [R]).
+// DI, E = E2 = diag(eps2_z, eps2_xy, eps2_xy) for the translational DI (method.md §5.2 [R]).
 //
-// The discrete update is a policy (METHOD §5.2, "Discretisation pitfall"):
+// The discrete update is a policy (method.md §5.2, "Discretisation pitfall"):
 //   kExplicitEuler      du = -T E^-1 A_u^T F(u_k)                 the paper, literally; stable only
 //                       if lambda_max(T E^-1 A_u^T A_u) < 2 (about 1425 for the rotational DI;
 //                       di_time_constants(...).euler_number(T) in control/time_scale.hpp)
@@ -69,7 +69,7 @@ template <typename S>
 Vec3<S> di_increment(DiUpdate policy, const Vec3<S>& E, const Vec3<S>& F, const Mat3<S>& A_u, S T) noexcept {
   const Vec3<S> g = A_u.transpose() * F;  // gradient of |F|^2 / 2
   if (policy == DiUpdate::kSemiImplicit) {
-    // du = -T (E + T A^T A)^-1 A^T F (METHOD §5.2, kSemiImplicit); E + T A^T A is symmetric
+    // du = -T (E + T A^T A)^-1 A^T F (method.md §5.2, kSemiImplicit); E + T A^T A is symmetric
     // positive definite: its lower triangle only.
     Mat3<S> H;
     for (int j = 0; j < 3; ++j)

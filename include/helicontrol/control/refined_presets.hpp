@@ -1,4 +1,4 @@
-// The "refined" DI-ENMPC preset: paper-fixed (METHOD §5.6) with the optional refinements of
+// The "refined" DI-ENMPC preset: paper-fixed (method.md §5.6) with the optional refinements of
 // control/di_enmpc_refinements.hpp, every value derived from a stated design uncertainty by the
 // rules of that header (docs/di_enmpc.md, "Refinements"). Not a preset of the paper.
 #pragma once
@@ -10,10 +10,10 @@
 
 namespace helicontrol {
 
-/// What the refined preset is designed for, and the design targets. Defaults: METHOD §3's hub
+/// What the refined preset is designed for, and the design targets. Defaults: method.md §3's hub
 /// stiffness range, the actuator lags of the nominal plant (0.05 s) up to twice slower.
 template <typename S> struct RefinementDesign {
-  S K_beta_max = S(2);           ///< plant hub stiffness in [0, K_beta_max], N m/rad (METHOD §3)
+  S K_beta_max = S(2);           ///< plant hub stiffness in [0, K_beta_max], N m/rad (method.md §3)
   S servo_lag_max = S(0.1);      ///< slowest actuator lag, s
   S phase_margin = S(0.6109);    ///< wanted attitude-loop phase margin, rad (35 deg)
   S alpha_r = S(0.5);            ///< low-pass of u_r (eq. 36): 5.8 ms at 250 Hz, small beside the servo

@@ -10,7 +10,7 @@ namespace helicontrol {
 
 template <typename S> constexpr S kPi = S(3.14159265358979323846264338327950288);
 
-/// Wraps an angle to [-pi, pi) (METHOD §5.2: `wrap` is used for every angle error).
+/// Wraps an angle to [-pi, pi) (method.md §5.2: `wrap` is used for every angle error).
 template <typename S> S wrap_angle(S a) {
   using std::floor;
   const S two_pi = S(2) * kPi<S>;

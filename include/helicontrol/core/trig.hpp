@@ -126,7 +126,7 @@ template <typename S> SinCos<S> library(const S& x) noexcept {
 
 }  // namespace trig_detail
 
-/// sin x and cos x for |x| <= kSmallAngleMax<S> (pi/4): the polynomials alone, no reduction.
+/// sin x and cos x for |x| <= `kSmallAngleMax<S>` (pi/4): the polynomials alone, no reduction.
 /// The caller guarantees the bound (e.g. an angle after its saturation to a box inside pi/4);
 /// outside it the result degrades smoothly but is not the documented accuracy.
 template <typename S> SinCos<S> sincos_small(S x) noexcept {
@@ -137,7 +137,7 @@ template <typename S> SinCos<S> sincos_small(S x) noexcept {
   }
 }
 
-/// sincos_small of two angles at once, a and b, each |.| <= kSmallAngleMax<S>: the same
+/// sincos_small of two angles at once, a and b, each |.| <= `kSmallAngleMax<S>`: the same
 /// polynomials evaluated on a pair (two lanes of one SSE2 register in double on x86-64; a float
 /// pair is evaluated lane by lane, no faster and no slower than two calls), bit for bit the
 /// results of two sincos_small calls (tests/model/test_trig.cpp).

@@ -1,4 +1,4 @@
-// First-order discrete low-pass filter, METHOD §5.4 / eq. (36):
+// First-order discrete low-pass filter, method.md §5.4 / eq. (36):
 //
 //     C(k+1) = C(k) + α ⊙ (u_s(k) − C(k)),   α_i ∈ (0, 1]                        (eq. 36)
 //
@@ -11,7 +11,7 @@
 //     α = 1 − exp(−T/τ)         (alpha_from_time_constant; τ = 0 gives α = 1)
 //     τ = −T / ln(1 − α)        (time_constant_from_alpha; α = 1 gives τ = 0)
 //
-// e.g. the paper's α_r = 0.02 at T = 1/250 s is a lag of τ ≈ 0.198 s (METHOD §5.6).
+// e.g. the paper's α_r = 0.02 at T = 1/250 s is a lag of τ ≈ 0.198 s (method.md §5.6).
 //
 // Inside `update`: noexcept, no heap, no exception, no I/O. A non-finite input element leaves its
 // filter state unchanged (the documented safe value: the last applied command) and the call
@@ -113,7 +113,7 @@ template <typename S, int N> class LowPass {
   Vec C_;
 };
 
-/// α = 1 − exp(−T/τ) of the lag τ Ċ = u − C sampled with zero-order hold at period T (METHOD §5.4).
+/// α = 1 − exp(−T/τ) of the lag τ Ċ = u − C sampled with zero-order hold at period T (method.md §5.4).
 /// τ (s) finite and ≥ 0 (τ = 0 → α = 1), T (s) finite and > 0.
 template <typename S> Expected<S> alpha_from_time_constant(S tau, S T) {
   ConfigCheck c;

@@ -1,4 +1,4 @@
-// Elementwise input saturation, METHOD §5.4 / eq. (36):
+// Elementwise input saturation, method.md §5.4 / eq. (36):
 //
 //     u_s = M ⊙ sat(u ⊘ M),   sat(x) = max(−1, min(1, x)),   M > 0        (symmetric form)
 //     u_s = min(hi, max(lo, u)),                               lo < hi      (box form)

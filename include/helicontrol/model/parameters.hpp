@@ -1,4 +1,4 @@
-// Physical parameters of the helicopter (METHOD §2.1, §4), SI units.
+// Physical parameters of the helicopter (method.md §2.1, §4), SI units.
 #pragma once
 
 #include "helicontrol/core/config_error.hpp"
@@ -7,7 +7,7 @@
 namespace helicontrol {
 
 /// Rigid body, rotor geometry and rotor drag of a small helicopter. The defaults are the nominal
-/// 450-class set of METHOD §4 (Walkera V450D03 with a Pixhawk 4; physically consistent estimates,
+/// 450-class set of method.md §4 (Walkera V450D03 with a Pixhawk 4; physically consistent estimates,
 /// not identified values). The controllers use this set; the truth plant uses a perturbed copy.
 template <typename S> struct HelicopterParameters {
   S m = S(1.10);        ///< mass, kg
@@ -24,7 +24,7 @@ template <typename S> struct HelicopterParameters {
   S D_QM = S(0.14);     ///< main-rotor drag torque offset, N m
   S C_QT = S(0.005);    ///< tail-rotor drag torque coefficient, N m / N^1.5
   S D_QT = S(0.001);    ///< tail-rotor drag torque offset, N m
-  S K_beta = S(0);      ///< hub (flapping) stiffness, N m/rad; 0 in the control model (METHOD §2.1)
+  S K_beta = S(0);      ///< hub (flapping) stiffness, N m/rad; 0 in the control model (method.md §2.1)
   S s_T = S(0);         ///< tail-rotor torque on the pitch axis, one of {-1, 0, 1}
   S a_phi = S(1.4);     ///< roll domain |phi| <= a_phi, rad (D_Theta of the paper)
   S a_theta = S(1.4);   ///< pitch domain |theta| <= a_theta, rad (W is singular at pi/2)

@@ -1,4 +1,4 @@
-// Rotor forces, drag torques and body moment (METHOD §2.1). Shared by the control model (with
+// Rotor forces, drag torques and body moment (method.md §2.1). Shared by the control model (with
 // K_beta = 0, s_T = 0) and the truth plant (with its own, perturbed parameters).
 //
 // Flapping signs: a1s > 0 tilts the thrust backward (force -x, nose-up moment); b1s > 0 tilts it
@@ -23,7 +23,7 @@ template <typename S> struct FlappingTrig {
   FlappingTrig(const SinCos<S>& a1s, const SinCos<S>& b1s) : sa(a1s.s), ca(a1s.c), sb(b1s.s), cb(b1s.c) {}
 };
 
-/// Main-rotor drag torque Q_M = C_QM |T_m|^1.5 + D_QM (METHOD §2.1).
+/// Main-rotor drag torque Q_M = C_QM |T_m|^1.5 + D_QM (method.md §2.1).
 template <typename S> S main_rotor_torque(const HelicopterParameters<S>& p, S T_m) {
   using std::abs;
   using std::sqrt;
@@ -32,7 +32,7 @@ template <typename S> S main_rotor_torque(const HelicopterParameters<S>& p, S T_
 }
 
 /// Tail-rotor drag torque Q_T = C_QT |T_t|^1.5 + D_QT and its derivative
-/// Q_T' = 1.5 C_QT |T_t|^0.5 sign(T_t) (METHOD §2.1).
+/// Q_T' = 1.5 C_QT |T_t|^0.5 sign(T_t) (method.md §2.1).
 template <typename S> S tail_rotor_torque(const HelicopterParameters<S>& p, S T_t, S* derivative = nullptr) {
   using std::abs;
   using std::sqrt;
@@ -43,12 +43,12 @@ template <typename S> S tail_rotor_torque(const HelicopterParameters<S>& p, S T_
 }
 
 /// Main-rotor force in body axes F_M = [X_M, Y_M, Z_M] = T_m [-sin a1s, sin b1s, -cos a1s cos b1s].
-/// The direction is deliberately not normalised (METHOD §2.1).
+/// The direction is deliberately not normalised (method.md §2.1).
 template <typename S> Vec3<S> main_rotor_force(const FlappingTrig<S>& f, S T_m) {
   return Vec3<S>(-T_m * f.sa, T_m * f.sb, -T_m * f.ca * f.cb);
 }
 
-/// Body moment tau_b = [L, M, N] of the rotors (METHOD §2.1) and, on request, its Jacobian
+/// Body moment tau_b = [L, M, N] of the rotors (method.md §2.1) and, on request, its Jacobian
 /// D = d tau_b / d[T_t, a1s, b1s].
 template <typename S>
 Vec3<S> body_moment(const HelicopterParameters<S>& p, const Vec3<S>& u_r, const FlappingTrig<S>& f, S T_m,
