@@ -33,6 +33,7 @@ if(CMAKE_SOURCE_DIR STREQUAL PROJECT_SOURCE_DIR)
   option(HELICONTROL_BUILD_TESTS "Build the tests" ON)
   option(HELICONTROL_BUILD_EXAMPLES "Build the examples" ON)
   option(HELICONTROL_BUILD_TOOLS "Build the command-line tools in src/" ON)
+  option(HELICONTROL_BUILD_BENCH "Build the performance instruments of tests/bench (label bench)" ON)
   option(HELICONTROL_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
   option(HELICONTROL_FUZZ "Build the libFuzzer harness of tests/fuzz (clang only; scripts/fuzz.sh)" OFF)
 
@@ -61,5 +62,17 @@ if(CMAKE_SOURCE_DIR STREQUAL PROJECT_SOURCE_DIR)
   endif()
   if(HELICONTROL_FUZZ)
     add_subdirectory(tests/fuzz)
+  endif()
+
+  # The API reference (docs/Doxyfile.in): `cmake --build <dir> --target docs`, never part of the
+  # default build or the test command. Needs Debian's doxygen.
+  find_package(Doxygen QUIET)
+  if(DOXYGEN_FOUND)
+    configure_file(docs/Doxyfile.in ${CMAKE_CURRENT_BINARY_DIR}/Doxyfile @ONLY)
+    add_custom_target(docs COMMAND Doxygen::doxygen ${CMAKE_CURRENT_BINARY_DIR}/Doxyfile
+                      WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}
+                      COMMENT "API reference in ${CMAKE_CURRENT_BINARY_DIR}/api/html" VERBATIM)
+  else()
+    add_custom_target(docs COMMAND ${CMAKE_COMMAND} -E echo "docs: install Debian's doxygen first" COMMAND false)
   endif()
 endif()

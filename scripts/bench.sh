@@ -17,7 +17,7 @@ commit=${HELICONTROL_COMMIT:-$(git rev-parse --short HEAD 2>/dev/null || echo un
 if git rev-parse --git-dir >/dev/null 2>&1 && ! git diff --quiet HEAD -- include; then commit="$commit (include/ modified)"; fi
 
 bash scripts/install_deps.sh libbenchmark-dev
-cmake -S . -B "$build" -DCMAKE_BUILD_TYPE=Release >/dev/null
+cmake -S . -B "$build" -DCMAKE_BUILD_TYPE=Release -DHELICONTROL_BUILD_BENCH=ON >/dev/null
 cmake --build "$build" -j "${JOBS:-1}" --target helicontrol_bench
 mkdir -p "$out"
 {

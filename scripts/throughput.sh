@@ -21,7 +21,7 @@ if git rev-parse --git-dir >/dev/null 2>&1 && ! git diff --quiet HEAD -- include
 
 if [ "${SKIP_BUILD:-0}" != 1 ]; then  # SKIP_BUILD=1: use the heli-sim already built in build-dir
   bash scripts/install_deps.sh
-  cmake -S . -B "$build" -DCMAKE_BUILD_TYPE=Release >/dev/null
+  cmake -S . -B "$build" -DCMAKE_BUILD_TYPE=Release -DHELICONTROL_BUILD_BENCH=ON >/dev/null
   cmake --build "$build" -j "${JOBS:-1}" --target heli-sim
 fi
 sim="$build/src/heli-sim"

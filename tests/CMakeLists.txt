@@ -7,6 +7,13 @@ include(GoogleTest)
 # Each binary takes every .cpp of its folder.
 set(HELICONTROL_TEST_DATA_DIR ${CMAKE_CURRENT_SOURCE_DIR}/data)
 
+# Eigen's general solvers (eigenvalues, SVD, full-pivot LU), compiled once for every test binary
+# that uses them as an oracle (support/oracles.hpp): each fixed-size instantiation in a test file
+# would cost seconds of compile time.
+add_library(helicontrol_test_oracles STATIC support/oracles.cpp)
+target_include_directories(helicontrol_test_oracles PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(helicontrol_test_oracles PUBLIC Eigen3::Eigen PRIVATE helicontrol_warnings)
+
 function(helicontrol_add_test_binary name folder)
   set(label unit)
   if(ARGC GREATER 2)
@@ -37,6 +44,13 @@ if(TARGET test_environment)
   target_compile_options(test_environment PRIVATE -UNDEBUG)
 endif()
 helicontrol_add_test_binary(test_control control)
+# The binaries whose tests use the oracles (not test_environment: its Eigen heap guard must be the
+# only definition of Eigen's inline functions in its binary).
+foreach(binary test_model test_control)
+  if(TARGET ${binary})
+    target_link_libraries(${binary} PRIVATE helicontrol_test_oracles)
+  endif()
+endforeach()
 helicontrol_add_test_binary(test_estimate estimate)
 helicontrol_add_test_binary(test_tool tool)
 if(TARGET heli-sim)
@@ -46,6 +60,8 @@ if(TARGET heli-sim)
   add_dependencies(test_tool heli-sim heli-replay)
 endif()
 helicontrol_add_test_binary(test_safety safety)
+# The floors of include/helicontrol (docs/architecture.md): no header includes a higher floor.
+helicontrol_add_test_binary(test_layering layering)
 # The Table I regression guard: the whole benchmark, so under its own label (ctest -L benchmark).
 helicontrol_add_test_binary(test_benchmark benchmark benchmark)
 if(TARGET test_benchmark)
@@ -53,8 +69,9 @@ if(TARGET test_benchmark)
 endif()
 
 add_subdirectory(package)
-# Google Benchmark timings (label "bench", never part of the default test command).
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench/CMakeLists.txt)
+# Google Benchmark timings and the other performance instruments (label "bench", never part of
+# the default test command, which does not build them: HELICONTROL_BUILD_BENCH=OFF).
+if(HELICONTROL_BUILD_BENCH)
   add_subdirectory(bench)
 endif()
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/firmware/CMakeLists.txt)
