@@ -35,7 +35,14 @@ int replay(int argc, char** argv) {
   app.add_option("--yaw", yaw, "start heading, rad")->capture_default_str();
   app.add_flag("--perturbed", perturbed, "use the benchmark's perturbed plant (mass +10 %, inertia +20 %, K_beta 1)");
   app.add_flag("--no-actuator-lag", no_lag, "apply the inputs directly (no servo or thrust lag)");
-  CLI11_PARSE(app, argc, argv);
+  // A command-line error is bad input: its message, and the documented bad-input code (CLI11's
+  // own codes, e.g. 105 or 106, are not part of the contract); --help prints and exits 0.
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int rc = app.exit(e);
+    return rc == 0 ? 0 : 1;
+  }
 
   std::string text, reason;
   if (!tool::read_text_file(input_path, &text, &reason)) {

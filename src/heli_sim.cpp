@@ -522,7 +522,14 @@ int main(int argc, char** argv) {
   std::vector<std::string> roa_extra;
   roa->add_option("--add", roa_extra, "further gain sets CONTROLLER/PRESET, e.g. di-enmpc/refined");
 
-  CLI11_PARSE(app, argc, argv);
+  // A command-line error is bad input: its message, and the documented bad-input code (CLI11's
+  // own codes, e.g. 105 or 106, are not part of the contract); --help prints and exits 0.
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int rc = app.exit(e);
+    return rc == 0 ? 0 : 2;
+  }
   const std::string subcommand = app.get_subcommands().front()->get_name();
   try {
     if (*campaign) return cmd_campaign(campaign_file, campaign_out, threads, shard, campaign_runs);

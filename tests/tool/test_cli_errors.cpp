@@ -211,4 +211,24 @@ TEST(FileHelpers, ReportThePathAndTheReason) {
   fs::remove_all(dir, ec);
 }
 
+// Command-line errors are bad input too: the documented code, not CLI11's own (105, 106, ...),
+// with CLI11's message naming the option; --help is not an error.
+TEST(CliArguments, ErrorsEndWithTheBadInputCode) {
+#if defined(HELICONTROL_HELI_SIM) && defined(HELICONTROL_HELI_REPLAY)
+  const std::string sim = HELICONTROL_HELI_SIM, replay = HELICONTROL_HELI_REPLAY;
+  auto code = [](const std::string& command) {
+    const int status = std::system((command + " >/dev/null 2>&1").c_str());
+    return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  };
+  EXPECT_EQ(code("'" + sim + "' run --out /tmp"), 2);                          // --scenario missing
+  EXPECT_EQ(code("'" + sim + "' table1 --out /tmp --threads 0"), 2);           // outside its range
+  EXPECT_EQ(code("'" + sim + "' fly"), 2);                                      // no such command
+  EXPECT_EQ(code("'" + sim + "' --help"), 0);
+  EXPECT_EQ(code("'" + replay + "' --out /tmp/x.csv"), 1);                     // --inputs missing
+  EXPECT_EQ(code("'" + replay + "' --help"), 0);
+#else
+  GTEST_SKIP() << "the tools are not built (HELICONTROL_BUILD_TOOLS=OFF)";
+#endif
+}
+
 }  // namespace
