@@ -6,6 +6,7 @@
 //   heli-sim tune [--controller NAME|all] [--scenario FILE] [--budget N] [--threads N] --out DIR
 //                 [--write-header FILE] [--plants single|corners] [--aggregate worst|mean]
 //   heli-sim scenario --name paper-benchmark|tuning      (prints the built-in scenario as JSON)
+//   heli-sim knobs [--markdown]                          (prints the controllers' knob table)
 //   heli-sim campaign --file FILE --out DIR [--threads N] [--shard i/n] [--runs N]
 //   heli-sim merge --out DIR PART.json...                 (merges the shards of one campaign)
 //   heli-sim roa --out DIR [--threads N] [--no-plots] [--add CONTROLLER/PRESET]...
@@ -140,15 +141,19 @@ bool run_gnuplot(const fs::path& script) {
   return std::system(("gnuplot '" + script.string() + "'").c_str()) == 0;
 }
 
-int cmd_scenario(const std::string& name) {
-  std::cout << scenario_to_json(builtin_scenario(name)).dump(2) << "\n";
-  // The standard output is this command's output file: a failed write there (a full disk behind a
-  // redirection) shows only at the flush.
+/// Writes a command's whole output to the standard output, which is its output file: a failed
+/// write there (a full disk behind a redirection) shows only at the flush.
+int print_output(const std::string& text) {
+  std::cout << text;
   errno = 0;
   std::cout.flush();
   if (!std::cout) return fail("cannot write the standard output: " + errno_reason(errno, "write error"));
   return 0;
 }
+
+int cmd_scenario(const std::string& name) { return print_output(scenario_to_json(builtin_scenario(name)).dump(2) + "\n"); }
+
+int cmd_knobs(bool markdown) { return print_output(knob_table(markdown)); }
 
 int cmd_run(const std::string& scenario_path, const std::string& controller, const std::string& preset,
             const std::string& gains_path, long long seed, const std::string& out) {
@@ -160,15 +165,9 @@ int cmd_run(const std::string& scenario_path, const std::string& controller, con
   if (!section.is_object()) return fail("scenario " + scenario_path + ": controller: expected an object");
   if (!controller.empty()) section["name"] = controller;
   if (!preset.empty()) section["preset"] = preset;
-  if (!gains_path.empty()) {
-    std::string text, reason;
-    if (!read_text_file(gains_path, &text, &reason)) return fail("cannot read " + gains_path + ": " + reason);
-    try {
-      section["gains"] = nlohmann::json::parse(text, nullptr, true, true);
-    } catch (const nlohmann::json::parse_error& e) {
-      return fail(gains_path + ": not valid JSON: " + e.what());
-    }
-  }
+  JsonFileError file_error;
+  if (!gains_path.empty() && !load_json_file(gains_path, &section["gains"], &file_error))
+    return fail(file_error.message(gains_path));
   ControllerSpec spec;
   JsonErrors errors;
   if (!controller_spec_from_json(section, "controller", &spec, &errors)) return fail("controller refused:\n" + errors.text());
@@ -231,13 +230,14 @@ int cmd_tune(const std::string& scenario_path, const std::string& which, int bud
   if (!load_or_builtin(scenario_path, "tuning", &f, &error)) return fail(error);
   std::vector<ControllerKind> kinds;
   if (which == "all") {
-    kinds = {ControllerKind::kDiEnmpc, ControllerKind::kEnmpc, ControllerKind::kDobCsmc};
+    kinds = all_controllers();
   } else {
     ControllerKind k;
-    if (!controller_from_name(which, &k)) return fail("--controller: \"" + which + "\" is not di-enmpc, enmpc, dob-csmc or all");
+    if (!controller_from_name(which, &k))
+      return fail("--controller: \"" + which + "\" is not " + controller_names(false) + " or all");
     kinds = {k};
   }
-  if (!header.empty() && kinds.size() != 3) return fail("--write-header needs --controller all (one budget for all)");
+  if (!header.empty() && kinds.size() != controller_table().size()) return fail("--write-header needs --controller all (one budget for all)");
   // Both outputs are checked before the tuning, which takes minutes to hours.
   if (!prepare_output_directory(out, &error)) return fail(error);
   if (!header.empty() && !check_output_file(header, &error)) return fail(error);
@@ -252,7 +252,8 @@ int cmd_tune(const std::string& scenario_path, const std::string& which, int bud
   record["aggregate"] = aggregate;
   for (ControllerKind k : kinds) {
     ControllerParameters start;
-    preset_parameters(k, k == ControllerKind::kDiEnmpc ? (corners ? "refined" : "paper-fixed") : "paper", &start);
+    const ControllerEntry& c = controller_entry(k);
+    preset_parameters(k, corners ? c.robust_start.preset : c.tuning_start.preset, &start);
     const TuneResult t = tune(plants, how, start, budget, threads, verbose);
     results.push_back(t);
     std::printf("%s: objective %.5f -> %.5f in %d evaluations; %s\n", controller_name(k), t.start_objective,
@@ -349,14 +350,10 @@ int cmd_merge(const std::vector<std::string>& parts, const std::string& out) {
   nlohmann::json header, runs = nlohmann::json::array();
   std::vector<std::string> ids;
   for (const std::string& p : parts) {
-    std::string text, reason;
-    if (!read_text_file(p, &text, &reason)) return fail("cannot read " + p + ": " + reason);
     nlohmann::json j;
-    try {
-      j = nlohmann::json::parse(text);
-    } catch (const nlohmann::json::parse_error& e) {
-      return fail(p + ": not valid JSON: " + e.what());
-    }
+    JsonFileError file_error;
+    // Written by heli-sim, so no comments: a part with them is not a campaign.json.
+    if (!load_json_file(p, &j, &file_error, /*comments=*/false)) return fail(file_error.message(p));
     // The shape read below; a part wrong deeper down (a run without an index) ends in main's
     // last-resort message.
     if (!j.is_object() || !j.contains("controllers") || !j["controllers"].is_array() || !j.contains("runs") ||
@@ -522,6 +519,10 @@ int main(int argc, char** argv) {
   std::vector<std::string> roa_extra;
   roa->add_option("--add", roa_extra, "further gain sets CONTROLLER/PRESET, e.g. di-enmpc/refined");
 
+  bool markdown = false;
+  CLI::App* knobs_cmd = app.add_subcommand("knobs", "print every controller's knobs: ranges and what they set");
+  knobs_cmd->add_flag("--markdown", markdown, "as the Markdown table of docs/results.md");
+
   // A command-line error is bad input: its message, and the documented bad-input code (CLI11's
   // own codes, e.g. 105 or 106, are not part of the contract); --help prints and exits 0.
   try {
@@ -536,6 +537,7 @@ int main(int argc, char** argv) {
     if (*merge) return cmd_merge(parts, merge_out);
     if (*roa) return cmd_roa(roa_out, threads, !no_plots, roa_extra);
     if (*scen) return cmd_scenario(name);
+    if (*knobs_cmd) return cmd_knobs(markdown);
     if (*run) return cmd_run(scenario, controller, preset, gains, seed, out);
     if (*table1) return cmd_table1(scenario, t_out, threads, !no_plots);
     std::string command = "heli-sim tune --budget " + std::to_string(budget) + " --out " + tune_out +

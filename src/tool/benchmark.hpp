@@ -6,65 +6,20 @@
 #pragma once
 
 #include <algorithm>
-#include <atomic>
 #include <cmath>
 #include <cstdio>
-#include <exception>
 #include <limits>
-#include <mutex>
 #include <string>
-#include <thread>
 #include <vector>
 
 #include "helicontrol/sim/campaign.hpp"
 #include "tool/controllers.hpp"
 #include "tool/files.hpp"
 #include "tool/nelder_mead.hpp"
+#include "tool/parallel.hpp"
 #include "tool/scenario_json.hpp"
 
 namespace helicontrol::tool {
-
-/// Keeps the first exception of a pool's workers for the calling thread: an exception leaving a
-/// std::thread's function ends the program (std::terminate), so a worker catches it, the pool
-/// stops handing out items and rethrow() raises it in the caller after the join.
-class WorkerFailure {
- public:
-  void keep(std::exception_ptr e) {
-    const std::lock_guard<std::mutex> lock(mutex_);
-    if (!first_) first_ = std::move(e);
-  }
-  void rethrow() const {
-    if (first_) std::rethrow_exception(first_);
-  }
-
- private:
-  std::mutex mutex_;
-  std::exception_ptr first_;
-};
-
-/// Runs fn(i) for i in [0, n) on up to `threads` threads (each i exactly once; after an exception
-/// in fn, the items not yet started are skipped and the exception is rethrown here).
-template <typename Fn> void parallel_for(int n, int threads, Fn&& fn) {
-  threads = std::max(1, std::min(threads, n));
-  if (threads == 1) {
-    for (int i = 0; i < n; ++i) fn(i);
-    return;
-  }
-  std::atomic<int> next{0};
-  WorkerFailure failure;
-  std::vector<std::thread> pool;
-  for (int t = 0; t < threads; ++t)
-    pool.emplace_back([&] {
-      try {
-        for (int i = next++; i < n; i = next++) fn(i);
-      } catch (...) {
-        next = n;
-        failure.keep(std::current_exception());
-      }
-    });
-  for (std::thread& th : pool) th.join();
-  failure.rethrow();
-}
 
 /// The input box every controller's saturation uses: [T_min, M_t] for T_m and +-M_r for u_r.
 struct InputBox4 {
@@ -73,14 +28,10 @@ struct InputBox4 {
 };
 
 inline InputBox4 input_box(const ControllerParameters& p) {
+  const InputLimits l = controller_entry(p.kind).limits(p);
   InputBox4 b;
-  const auto fill = [&](double T_min, double M_t, const Vec3<double>& M_r) {
-    b.lo << T_min, -M_r(0), -M_r(1), -M_r(2);
-    b.hi << M_t, M_r(0), M_r(1), M_r(2);
-  };
-  if (p.kind == ControllerKind::kDiEnmpc) fill(p.di_enmpc.T_min(), p.di_enmpc.M_t(0), p.di_enmpc.M_r);
-  else if (p.kind == ControllerKind::kEnmpc) fill(p.enmpc.T_min(), p.enmpc.M_t, p.enmpc.M_r);
-  else fill(p.dob_csmc.T_min(), p.dob_csmc.M_t, p.dob_csmc.M_r);
+  b.lo << l.T_min, -l.M_r(0), -l.M_r(1), -l.M_r(2);
+  b.hi << l.M_t, l.M_r(0), l.M_r(1), l.M_r(2);
   return b;
 }
 
@@ -257,21 +208,15 @@ inline void write_preset_functions(std::ostream& o, const std::vector<TuneResult
                                    bool refined_start) {
   char line[256];
   for (const TuneResult& t : results) {
-    const char* fn = t.best.kind == ControllerKind::kDiEnmpc ? "di_enmpc_parameters"
-                     : t.best.kind == ControllerKind::kEnmpc ? "enmpc_parameters"
-                                                              : "dob_csmc_parameters";
-    const std::string type = t.best.kind == ControllerKind::kDiEnmpc ? "DiEnmpcParameters"
-                             : t.best.kind == ControllerKind::kEnmpc ? "EnmpcDobParameters"
-                                                                      : "DobCsmcParameters";
-    const bool di = t.best.kind == ControllerKind::kDiEnmpc;
-    const char* base = di ? (refined_start ? "refined" : "paper_fixed") : "paper";
-    const std::string init = di && refined_start ? "refined_di_enmpc_parameters<S>()" : type + "<S>::" + base + "()";
+    const ControllerEntry& c = controller_entry(t.best.kind);
+    const TuningStart& start = refined_start ? c.robust_start : c.tuning_start;
+    const std::string type = c.cpp_type;
     std::snprintf(line, sizeof line, "\n/// %s: objective %.5f after %d evaluations (start, the %s preset: %.5f).\n",
-                  controller_name(t.best.kind), t.best_objective, t.evaluations, base, t.start_objective);
-    o << line << "template <typename S> " << type << "<S> " << prefix << fn << "() {\n  " << type << "<S> p = " << init
-      << ";\n";
+                  c.name, t.best_objective, t.evaluations, start.label, t.start_objective);
+    o << line << "template <typename S> " << type << "<S> " << prefix << c.cpp_function << "() {\n  " << type
+      << "<S> p = " << start.cpp << ";\n";
     for (const Knob& k : search_knobs(t.start)) {
-      std::snprintf(line, sizeof line, k.cpp, k.get(t.best));
+      std::snprintf(line, sizeof line, k.cpp.c_str(), k.get(t.best));
       o << "  " << line << "\n";
     }
     o << "  return p;\n}\n";
@@ -347,7 +292,7 @@ struct Table1Row {
 /// The rows of Table I: every controller with each of its presets.
 inline std::vector<std::pair<ControllerKind, std::string>> table1_sets() {
   std::vector<std::pair<ControllerKind, std::string>> sets;
-  for (ControllerKind k : {ControllerKind::kDiEnmpc, ControllerKind::kEnmpc, ControllerKind::kDobCsmc})
+  for (ControllerKind k : all_controllers())
     for (const std::string& p : preset_names(k)) sets.emplace_back(k, p);
   return sets;
 }

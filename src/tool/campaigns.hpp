@@ -8,11 +8,9 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <atomic>
 #include <memory>
 #include <mutex>
 #include <string>
-#include <thread>
 #include <vector>
 
 #include <unistd.h>
@@ -20,6 +18,7 @@
 #include "helicontrol/sim/monte_carlo.hpp"
 #include "tool/benchmark.hpp"
 #include "tool/files.hpp"
+#include "tool/parallel.hpp"
 
 namespace helicontrol::tool {
 
@@ -56,18 +55,8 @@ struct CampaignFile {
 };
 
 inline bool load_campaign_file(const std::string& path, CampaignFile* out, JsonErrors* errors) {
-  std::string text, reason;
-  if (!read_text_file(path, &text, &reason)) {
-    errors->add(path, "cannot read the file: " + reason);
-    return false;
-  }
   nlohmann::json j;
-  try {
-    j = nlohmann::json::parse(text, nullptr, true, true);
-  } catch (const nlohmann::json::parse_error& e) {
-    errors->add(path, std::string("not valid JSON: ") + e.what());
-    return false;
-  }
+  if (!load_json_file(path, &j, errors)) return false;
   CampaignFile f;
   JsonObject root(j, "", errors);
   root.string("name", &f.name);
@@ -146,36 +135,6 @@ inline bool load_campaign_file(const std::string& path, CampaignFile* out, JsonE
 }
 
 // ---- running ---------------------------------------------------------------------------------
-
-/// Runs fn(i, worker) for i in [0, n) on up to `threads` threads; worker in [0, threads) names
-/// the thread, so that it can reuse its own buffers (a flight log) from item to item. Items are
-/// handed out in increasing order from a shared counter; which worker flies an item depends on
-/// timing, so fn's result must depend on i alone (it does for a campaign: run i draws everything
-/// from its own streams). Returns the number of workers used. An exception in fn stops the
-/// handing out and is rethrown here (benchmark.hpp WorkerFailure).
-template <typename Fn> int parallel_for_workers(int n, int threads, Fn&& fn) {
-  threads = std::max(1, std::min(threads, n));
-  if (threads == 1) {
-    for (int i = 0; i < n; ++i) fn(i, 0);
-    return 1;
-  }
-  std::atomic<int> next{0};
-  WorkerFailure failure;
-  std::vector<std::thread> pool;
-  pool.reserve(static_cast<std::size_t>(threads));
-  for (int t = 0; t < threads; ++t)
-    pool.emplace_back([&, t] {
-      try {
-        for (int i = next.fetch_add(1); i < n; i = next.fetch_add(1)) fn(i, t);
-      } catch (...) {
-        next.store(n);
-        failure.keep(std::current_exception());
-      }
-    });
-  for (std::thread& th : pool) th.join();
-  failure.rethrow();
-  return threads;
-}
 
 /// One flight log per worker, each on its own heap block (no two workers write the same cache
 /// line), reused from run to run: after a worker's first run its log's pages are mapped and a

@@ -28,24 +28,6 @@ namespace helicontrol::tool {
 
 enum class ControllerKind { kDiEnmpc, kEnmpc, kDobCsmc };
 
-inline const char* controller_name(ControllerKind k) {
-  switch (k) {
-    case ControllerKind::kDiEnmpc: return "di-enmpc";
-    case ControllerKind::kEnmpc: return "enmpc";
-    case ControllerKind::kDobCsmc: break;
-  }
-  return "dob-csmc";
-}
-
-inline bool controller_from_name(const std::string& s, ControllerKind* k) {
-  for (ControllerKind c : {ControllerKind::kDiEnmpc, ControllerKind::kEnmpc, ControllerKind::kDobCsmc})
-    if (s == controller_name(c)) {
-      *k = c;
-      return true;
-    }
-  return false;
-}
-
 /// The parameters of one controller (only the member of `kind` is meaningful).
 struct ControllerParameters {
   ControllerKind kind = ControllerKind::kDiEnmpc;
@@ -54,100 +36,283 @@ struct ControllerParameters {
   DobCsmcParameters<double> dob_csmc;
 };
 
-/// One tunable scalar: its key, its range, whether the tuner searches it on a log scale, and how
-/// to read and write it.
+/// One tunable scalar: its key, its range, what it sets and how it is read, written and spelt in
+/// a generated header. Built by knob_field / knob_elements / knob_vector below from one mention of
+/// the parameter it sets, so that the accessors and the header's C++ cannot disagree.
 struct Knob {
   const char* key;
   const char* unit;
   double lo, hi;
+  std::string sets;  ///< the parameter(s) it writes, for the knob table (`heli-sim knobs`)
+  std::string note;  ///< what those are, where the name does not say it
   std::function<double(const ControllerParameters&)> get;
   std::function<void(ControllerParameters*, double)> set;
-  const char* cpp;  ///< C++ assignment with one %.17g, for the generated header
+  std::string cpp;  ///< C++ assignment with one %.17g, for the generated header
   /// A knob of an optional DI-ENMPC refinement (docs/di_enmpc.md, "Refinements"): settable in a
   /// preset file, searched by the tuner only from a start preset that has the refinements on.
   bool refinement = false;
 };
 
-inline std::vector<Knob> knobs(ControllerKind kind) {
-  using P = ControllerParameters;
-  using V3 = Eigen::Vector3d;
-  switch (kind) {
-    case ControllerKind::kDiEnmpc:
-      return {
-          {"eps_t", "s", 0.2, 5.0, [](const P& p) { return p.di_enmpc.eps_t; },
-           [](P* p, double v) { p->di_enmpc.eps_t = v; }, "p.eps_t = S(%.17g);"},
-          {"eps_r", "s", 0.02, 1.0, [](const P& p) { return p.di_enmpc.eps_r; },
-           [](P* p, double v) { p->di_enmpc.eps_r = v; }, "p.eps_r = S(%.17g);"},
-          {"eps2_z", "s", 0.005, 1.0, [](const P& p) { return p.di_enmpc.eps2_z; },
-           [](P* p, double v) { p->di_enmpc.eps2_z = v; }, "p.eps2_z = S(%.17g);"},
-          {"eps2_xy", "s", 0.005, 1.0, [](const P& p) { return p.di_enmpc.eps2_xy; },
-           [](P* p, double v) { p->di_enmpc.eps2_xy = v; }, "p.eps2_xy = S(%.17g);"},
-          {"eps3", "s", 0.002, 0.5, [](const P& p) { return p.di_enmpc.eps3; },
-           [](P* p, double v) { p->di_enmpc.eps3 = v; }, "p.eps3 = S(%.17g);"},
-          {"eps4", "s", 0.001, 0.5, [](const P& p) { return p.di_enmpc.observer.eps4; },
-           [](P* p, double v) { p->di_enmpc.observer.eps4 = v; }, "p.observer.eps4 = S(%.17g);"},
-          {"alpha_t_xy", "", 0.01, 1.0, [](const P& p) { return p.di_enmpc.alpha_t(1); },
-           [](P* p, double v) {
-             p->di_enmpc.alpha_t(0) = v;
-             p->di_enmpc.alpha_t(1) = v;
-           },
-           "p.alpha_t(0) = p.alpha_t(1) = S(%.17g);"},
-          {"alpha_r", "", 0.005, 1.0, [](const P& p) { return p.di_enmpc.alpha_r(0); },
-           [](P* p, double v) { p->di_enmpc.alpha_r = V3::Constant(v); }, "p.alpha_r = Vec3<S>::Constant(S(%.17g));"},
-          // Refinements (off in paper, paper-fixed, tuned): docs/di_enmpc.md, "Refinements".
-          {"K_beta_model", "N m/rad", 0.01, 2.0, [](const P& p) { return p.di_enmpc.model.K_beta; },
-           [](P* p, double v) { p->di_enmpc.model.K_beta = v; }, "p.model.K_beta = S(%.17g);", true},
-          {"tilt_thrust_fraction", "", 0.62, 1.0, [](const P& p) { return p.di_enmpc.tilt_thrust_fraction; },
-           [](P* p, double v) { p->di_enmpc.tilt_thrust_fraction = v; }, "p.tilt_thrust_fraction = S(%.17g);", true},
-          {"governor_speed", "m/s", 0.1, 10.0, [](const P& p) { return p.di_enmpc.governor_speed; },
-           [](P* p, double v) { p->di_enmpc.governor_speed = v; }, "p.governor_speed = S(%.17g);", true},
-          {"max_horizontal_acceleration", "m/s^2", 0.5, 15.0,
-           [](const P& p) { return p.di_enmpc.max_horizontal_acceleration; },
-           [](P* p, double v) { p->di_enmpc.max_horizontal_acceleration = v; },
-           "p.max_horizontal_acceleration = S(%.17g);", true},
-          {"max_vertical_acceleration", "m/s^2", 0.5, 9.5,
-           [](const P& p) { return p.di_enmpc.max_vertical_acceleration; },
-           [](P* p, double v) { p->di_enmpc.max_vertical_acceleration = v; },
-           "p.max_vertical_acceleration = S(%.17g);", true},
-      };
-    case ControllerKind::kEnmpc:
-      return {
-          {"H_t", "s", 0.2, 5.0, [](const P& p) { return p.enmpc.H_t; }, [](P* p, double v) { p->enmpc.H_t = v; },
-           "p.H_t = S(%.17g);"},
-          {"H_r", "s", 0.02, 2.0, [](const P& p) { return p.enmpc.H_r; }, [](P* p, double v) { p->enmpc.H_r = v; },
-           "p.H_r = S(%.17g);"},
-          {"L_p", "1/s", 0.1, 100.0, [](const P& p) { return p.enmpc.dob.L_p; },
-           [](P* p, double v) { p->enmpc.dob.L_p = v; }, "p.dob.L_p = S(%.17g);"},
-          {"L_eta", "1/s", 0.5, 400.0, [](const P& p) { return p.enmpc.dob.L_eta; },
-           [](P* p, double v) { p->enmpc.dob.L_eta = v; }, "p.dob.L_eta = S(%.17g);"},
-      };
-    case ControllerKind::kDobCsmc:
-      break;
+/// The knobs of the controller whose parameters are the member `M` of ControllerParameters. `at`
+/// is one generic accessor `[](auto& p) -> auto& { return p.member; }`, used for reading and
+/// writing alike; `path` is the same member as the header's C++ spells it (HELICONTROL_KNOB_AT
+/// writes both from one mention).
+template <auto M> struct KnobsOf {
+  /// A scalar member.
+  template <typename At>
+  static Knob field(const char* key, const char* unit, double lo, double hi, const char* path, At at,
+                    bool refinement = false) {
+    return {key,
+            unit,
+            lo,
+            hi,
+            path,
+            "",
+            [at](const ControllerParameters& p) { return static_cast<double>(at(p.*M)); },
+            [at](ControllerParameters* p, double v) { at(p->*M) = v; },
+            std::string("p.") + path + " = S(%.17g);",
+            refinement};
   }
-  return {
-      {"lambda", "1/s", 0.1, 10.0, [](const P& p) { return p.dob_csmc.lambda; },
-       [](P* p, double v) { p->dob_csmc.lambda = v; }, "p.lambda = S(%.17g);"},
-      {"c1", "1/s", 0.01, 50.0, [](const P& p) { return p.dob_csmc.c1; }, [](P* p, double v) { p->dob_csmc.c1 = v; },
-       "p.c1 = S(%.17g);"},
-      {"c2", "", 0.01, 50.0, [](const P& p) { return p.dob_csmc.c2; }, [](P* p, double v) { p->dob_csmc.c2 = v; },
-       "p.c2 = S(%.17g);"},
-      {"lambda_psi", "1/s", 0.1, 50.0, [](const P& p) { return p.dob_csmc.lambda_psi; },
-       [](P* p, double v) { p->dob_csmc.lambda_psi = v; }, "p.lambda_psi = S(%.17g);"},
-      {"c1_psi", "1/s", 0.01, 50.0, [](const P& p) { return p.dob_csmc.c1_psi; },
-       [](P* p, double v) { p->dob_csmc.c1_psi = v; }, "p.c1_psi = S(%.17g);"},
-      {"c2_psi", "", 0.01, 50.0, [](const P& p) { return p.dob_csmc.c2_psi; },
-       [](P* p, double v) { p->dob_csmc.c2_psi = v; }, "p.c2_psi = S(%.17g);"},
-      {"L_p", "1/s", 0.1, 100.0, [](const P& p) { return p.dob_csmc.dob.L_p; },
-       [](P* p, double v) { p->dob_csmc.dob.L_p = v; }, "p.dob.L_p = S(%.17g);"},
-      {"L_eta", "1/s", 0.5, 400.0, [](const P& p) { return p.dob_csmc.dob.L_eta; },
-       [](P* p, double v) { p->dob_csmc.dob.L_eta = v; }, "p.dob.L_eta = S(%.17g);"},
+  /// Some elements of a vector member, all set to the value; it reads back the last of them.
+  template <typename At>
+  static Knob elements(const char* key, const char* unit, double lo, double hi, const char* path, At at,
+                       std::vector<int> indices, const char* what) {
+    std::string sets, cpp;
+    for (int i : indices) {
+      const std::string element = std::string(path) + "(" + std::to_string(i) + ")";
+      sets += (sets.empty() ? "" : ", ") + element;
+      cpp += "p." + element + " = ";
+    }
+    return {key,
+            unit,
+            lo,
+            hi,
+            sets,
+            what,
+            [at, i = indices.back()](const ControllerParameters& p) { return static_cast<double>(at(p.*M)(i)); },
+            [at, indices](ControllerParameters* p, double v) {
+              for (int i : indices) at(p->*M)(i) = v;
+            },
+            cpp + "S(%.17g);",
+            false};
+  }
+  /// Every element of a Vec3 member set to the value; it reads back element 0.
+  template <typename At>
+  static Knob vector(const char* key, const char* unit, double lo, double hi, const char* path, At at) {
+    return {key,
+            unit,
+            lo,
+            hi,
+            path,
+            "all three",
+            [at](const ControllerParameters& p) { return static_cast<double>(at(p.*M)(0)); },
+            [at](ControllerParameters* p, double v) { at(p->*M) = Eigen::Vector3d::Constant(v); },
+            std::string("p.") + path + " = Vec3<S>::Constant(S(%.17g));",
+            false};
+  }
+};
+
+/// A member path once, as the header's C++ and as the accessor of the knob.
+#define HELICONTROL_KNOB_AT(path) #path, [](auto& p) -> auto& { return p.path; }
+
+/// A named parameter set of a controller.
+struct Preset {
+  std::string name;
+  bool table1;  ///< a row of Table I (docs/results.md); else a preset of the robustness work
+  std::function<void(ControllerParameters*)> apply;
+};
+
+/// A preset the tuner starts from, and how the generated header spells it.
+struct TuningStart {
+  const char* preset;  ///< its name among the presets
+  const char* label;   ///< in the header's comment ("the paper_fixed preset")
+  const char* cpp;     ///< the header's initialiser
+};
+
+/// The limits of the input box every controller's saturation uses.
+struct InputLimits {
+  double T_min = 0, M_t = 0;
+  Vec3<double> M_r = Vec3<double>::Zero();
+};
+
+/// One controller as the tools see it: every place that depends on which controller it is reads
+/// this entry (the command line, the scenario reader, the tuner, the header generator, the knob
+/// table of docs/results.md).
+struct ControllerEntry {
+  ControllerKind kind;
+  const char* name;          ///< the command line's and the files' name
+  const char* cpp_type;      ///< the parameter struct, in a generated header
+  const char* cpp_function;  ///< the preset function's name after its prefix (tuned_, robust_)
+  std::vector<Preset> presets;  ///< Table I's first, in their order
+  std::vector<Knob> knobs;
+  TuningStart tuning_start;  ///< the single-flight tuning (tuned_presets.hpp)
+  TuningStart robust_start;  ///< the corner-plant tuning (robust_presets.hpp)
+  std::function<ConfigError(const ControllerParameters&)> validate;
+  std::function<std::unique_ptr<Controller<double>>(const ControllerParameters&, ConfigError*)> make;
+  std::function<InputLimits(const ControllerParameters&)> limits;
+};
+
+namespace controllers_detail {
+
+inline double first_element(double x) { return x; }
+template <typename V> double first_element(const V& v) { return v(0); }
+
+/// The parts of an entry that follow from the parameter member `M` and the controller class `C`.
+template <auto M, typename C> void complete(ControllerEntry* e) {
+  e->validate = [](const ControllerParameters& p) { return (p.*M).validate(); };
+  e->make = [](const ControllerParameters& p, ConfigError* error) -> std::unique_ptr<Controller<double>> {
+    auto expected = C::create(p.*M);
+    if (!expected.ok()) {
+      *error = expected.error();
+      return nullptr;
+    }
+    return std::make_unique<C>(std::move(expected.value()));
+  };
+  e->limits = [](const ControllerParameters& p) {
+    return InputLimits{(p.*M).T_min(), first_element((p.*M).M_t), (p.*M).M_r};
   };
 }
 
+template <auto M, typename F> Preset preset(const char* name, bool table1, F make) {
+  return {name, table1, [make](ControllerParameters* p) { p->*M = make(); }};
+}
+
+inline std::vector<ControllerEntry> build_table() {
+  using P = ControllerParameters;
+  using Di = KnobsOf<&P::di_enmpc>;
+  using En = KnobsOf<&P::enmpc>;
+  using Dob = KnobsOf<&P::dob_csmc>;
+  constexpr auto di = &P::di_enmpc;
+  constexpr auto en = &P::enmpc;
+  constexpr auto dob = &P::dob_csmc;
+  const auto refinement = [](Refinement r) { return [r] { return refinement_on_paper_fixed<double>(r); }; };
+  std::vector<ControllerEntry> t(3);
+
+  t[0].kind = ControllerKind::kDiEnmpc;
+  t[0].name = "di-enmpc";
+  t[0].cpp_type = "DiEnmpcParameters";
+  t[0].cpp_function = "di_enmpc_parameters";
+  t[0].presets = {preset<di>("paper", true, &DiEnmpcParameters<double>::paper),
+                  preset<di>("paper-fixed", true, &DiEnmpcParameters<double>::paper_fixed),
+                  preset<di>("tuned", true, &tuned_di_enmpc_parameters<double>),
+                  preset<di>("refined", false, [] { return refined_di_enmpc_parameters<double>(); }),
+                  preset<di>("robust", false, &robust_di_enmpc_parameters<double>),
+                  preset<di>("paper-fixed+hub", false, refinement(Refinement::kHubStiffness)),
+                  preset<di>("paper-fixed+servo", false, refinement(Refinement::kServoAwareEpsR)),
+                  preset<di>("paper-fixed+tilt", false, refinement(Refinement::kTiltFromThrust)),
+                  preset<di>("paper-fixed+governor", false, refinement(Refinement::kGovernor))};
+  t[0].knobs = {
+      Di::field("eps_t", "s", 0.2, 5.0, HELICONTROL_KNOB_AT(eps_t)),
+      Di::field("eps_r", "s", 0.02, 1.0, HELICONTROL_KNOB_AT(eps_r)),
+      Di::field("eps2_z", "s", 0.005, 1.0, HELICONTROL_KNOB_AT(eps2_z)),
+      Di::field("eps2_xy", "s", 0.005, 1.0, HELICONTROL_KNOB_AT(eps2_xy)),
+      Di::field("eps3", "s", 0.002, 0.5, HELICONTROL_KNOB_AT(eps3)),
+      Di::field("eps4", "s", 0.001, 0.5, HELICONTROL_KNOB_AT(observer.eps4)),
+      // Named for φ_d and θ_d, but it writes elements 0 and 1 of alpha_t, T_m's and φ_d's, and
+      // reads element 1. A known open bug that a later change fixes; kept here, and the knob table
+      // says what it really sets, so that the presets and the tuning stay as they are until then.
+      Di::elements("alpha_t_xy", "", 0.01, 1.0, HELICONTROL_KNOB_AT(alpha_t), {0, 1}, "T_m, φ_d"),
+      Di::vector("alpha_r", "", 0.005, 1.0, HELICONTROL_KNOB_AT(alpha_r)),
+      // Refinements (off in paper, paper-fixed, tuned): docs/di_enmpc.md, "Refinements".
+      Di::field("K_beta_model", "N m/rad", 0.01, 2.0, HELICONTROL_KNOB_AT(model.K_beta), true),
+      Di::field("tilt_thrust_fraction", "", 0.62, 1.0, HELICONTROL_KNOB_AT(tilt_thrust_fraction), true),
+      Di::field("governor_speed", "m/s", 0.1, 10.0, HELICONTROL_KNOB_AT(governor_speed), true),
+      Di::field("max_horizontal_acceleration", "m/s^2", 0.5, 15.0, HELICONTROL_KNOB_AT(max_horizontal_acceleration),
+                true),
+      Di::field("max_vertical_acceleration", "m/s^2", 0.5, 9.5, HELICONTROL_KNOB_AT(max_vertical_acceleration), true),
+  };
+  // The literal paper preset cannot fly (docs/results.md): the single-flight tuning starts from
+  // paper-fixed, the corner-plant tuning from refined (docs/robustness.md, "Robust tuning").
+  t[0].tuning_start = {"paper-fixed", "paper_fixed", "DiEnmpcParameters<S>::paper_fixed()"};
+  t[0].robust_start = {"refined", "refined", "refined_di_enmpc_parameters<S>()"};
+  complete<di, DiEnmpcController<double>>(&t[0]);
+
+  t[1].kind = ControllerKind::kEnmpc;
+  t[1].name = "enmpc";
+  t[1].cpp_type = "EnmpcDobParameters";
+  t[1].cpp_function = "enmpc_parameters";
+  t[1].presets = {preset<en>("paper", true, &EnmpcDobParameters<double>::paper),
+                  preset<en>("tuned", true, &tuned_enmpc_parameters<double>),
+                  preset<en>("robust", false, &robust_enmpc_parameters<double>)};
+  t[1].knobs = {
+      En::field("H_t", "s", 0.2, 5.0, HELICONTROL_KNOB_AT(H_t)),
+      En::field("H_r", "s", 0.02, 2.0, HELICONTROL_KNOB_AT(H_r)),
+      En::field("L_p", "1/s", 0.1, 100.0, HELICONTROL_KNOB_AT(dob.L_p)),
+      En::field("L_eta", "1/s", 0.5, 400.0, HELICONTROL_KNOB_AT(dob.L_eta)),
+  };
+  t[1].tuning_start = t[1].robust_start = {"paper", "paper", "EnmpcDobParameters<S>::paper()"};
+  complete<en, EnmpcDobController<double>>(&t[1]);
+
+  t[2].kind = ControllerKind::kDobCsmc;
+  t[2].name = "dob-csmc";
+  t[2].cpp_type = "DobCsmcParameters";
+  t[2].cpp_function = "dob_csmc_parameters";
+  t[2].presets = {preset<dob>("paper", true, &DobCsmcParameters<double>::paper),
+                  preset<dob>("tuned", true, &tuned_dob_csmc_parameters<double>),
+                  preset<dob>("robust", false, &robust_dob_csmc_parameters<double>)};
+  t[2].knobs = {
+      Dob::field("lambda", "1/s", 0.1, 10.0, HELICONTROL_KNOB_AT(lambda)),
+      Dob::field("c1", "1/s", 0.01, 50.0, HELICONTROL_KNOB_AT(c1)),
+      Dob::field("c2", "", 0.01, 50.0, HELICONTROL_KNOB_AT(c2)),
+      Dob::field("lambda_psi", "1/s", 0.1, 50.0, HELICONTROL_KNOB_AT(lambda_psi)),
+      Dob::field("c1_psi", "1/s", 0.01, 50.0, HELICONTROL_KNOB_AT(c1_psi)),
+      Dob::field("c2_psi", "", 0.01, 50.0, HELICONTROL_KNOB_AT(c2_psi)),
+      Dob::field("L_p", "1/s", 0.1, 100.0, HELICONTROL_KNOB_AT(dob.L_p)),
+      Dob::field("L_eta", "1/s", 0.5, 400.0, HELICONTROL_KNOB_AT(dob.L_eta)),
+  };
+  t[2].tuning_start = t[2].robust_start = {"paper", "paper", "DobCsmcParameters<S>::paper()"};
+  complete<dob, DobCsmcController<double>>(&t[2]);
+  return t;
+}
+
+}  // namespace controllers_detail
+
+#undef HELICONTROL_KNOB_AT
+
+/// The table: every controller, in ControllerKind's order.
+inline const std::vector<ControllerEntry>& controller_table() {
+  static const std::vector<ControllerEntry> table = controllers_detail::build_table();
+  return table;
+}
+
+inline const ControllerEntry& controller_entry(ControllerKind k) {
+  return controller_table()[static_cast<std::size_t>(k)];
+}
+
+inline const char* controller_name(ControllerKind k) { return controller_entry(k).name; }
+
+inline bool controller_from_name(const std::string& s, ControllerKind* k) {
+  for (const ControllerEntry& c : controller_table())
+    if (s == c.name) {
+      *k = c.kind;
+      return true;
+    }
+  return false;
+}
+
+/// Every controller, in the table's order.
+inline std::vector<ControllerKind> all_controllers() {
+  std::vector<ControllerKind> v;
+  for (const ControllerEntry& c : controller_table()) v.push_back(c.kind);
+  return v;
+}
+
+/// The controllers' names, each in quotes or not, joined by ", ".
+inline std::string controller_names(bool quoted) {
+  std::string s;
+  for (const ControllerEntry& c : controller_table())
+    s += (s.empty() ? "" : ", ") + (quoted ? "\"" + std::string(c.name) + "\"" : std::string(c.name));
+  return s;
+}
+
+inline const std::vector<Knob>& knobs(ControllerKind kind) { return controller_entry(kind).knobs; }
+
 /// The preset names of Table I (docs/results.md): the paper's gains and the single-flight tuning.
 inline std::vector<std::string> preset_names(ControllerKind kind) {
-  if (kind == ControllerKind::kDiEnmpc) return {"paper", "paper-fixed", "tuned"};
-  return {"paper", "tuned"};
+  std::vector<std::string> v;
+  for (const Preset& p : controller_entry(kind).presets)
+    if (p.table1) v.push_back(p.name);
+  return v;
 }
 
 /// The presets of the robustness work (docs/robustness.md, "Refinements"), accepted wherever a
@@ -156,9 +321,10 @@ inline std::vector<std::string> preset_names(ControllerKind kind) {
 /// refinement, refined_di_enmpc_parameters()) and the single refinements on paper-fixed
 /// ("paper-fixed+hub", "+servo", "+tilt", "+governor").
 inline std::vector<std::string> robustness_preset_names(ControllerKind kind) {
-  if (kind == ControllerKind::kDiEnmpc)
-    return {"refined", "robust", "paper-fixed+hub", "paper-fixed+servo", "paper-fixed+tilt", "paper-fixed+governor"};
-  return {"robust"};
+  std::vector<std::string> v;
+  for (const Preset& p : controller_entry(kind).presets)
+    if (!p.table1) v.push_back(p.name);
+  return v;
 }
 
 /// Every preset name a controller accepts.
@@ -170,32 +336,15 @@ inline std::vector<std::string> all_preset_names(ControllerKind kind) {
 
 /// The parameters of a named preset; false for an unknown name.
 inline bool preset_parameters(ControllerKind kind, const std::string& preset, ControllerParameters* out) {
-  ControllerParameters p;
-  p.kind = kind;
-  if (kind == ControllerKind::kDiEnmpc) {
-    if (preset == "paper") p.di_enmpc = DiEnmpcParameters<double>::paper();
-    else if (preset == "paper-fixed") p.di_enmpc = DiEnmpcParameters<double>::paper_fixed();
-    else if (preset == "tuned") p.di_enmpc = tuned_di_enmpc_parameters<double>();
-    else if (preset == "refined") p.di_enmpc = refined_di_enmpc_parameters<double>();
-    else if (preset == "robust") p.di_enmpc = robust_di_enmpc_parameters<double>();
-    else if (preset == "paper-fixed+hub") p.di_enmpc = refinement_on_paper_fixed<double>(Refinement::kHubStiffness);
-    else if (preset == "paper-fixed+servo") p.di_enmpc = refinement_on_paper_fixed<double>(Refinement::kServoAwareEpsR);
-    else if (preset == "paper-fixed+tilt") p.di_enmpc = refinement_on_paper_fixed<double>(Refinement::kTiltFromThrust);
-    else if (preset == "paper-fixed+governor") p.di_enmpc = refinement_on_paper_fixed<double>(Refinement::kGovernor);
-    else return false;
-  } else if (kind == ControllerKind::kEnmpc) {
-    if (preset == "paper") p.enmpc = EnmpcDobParameters<double>::paper();
-    else if (preset == "tuned") p.enmpc = tuned_enmpc_parameters<double>();
-    else if (preset == "robust") p.enmpc = robust_enmpc_parameters<double>();
-    else return false;
-  } else {
-    if (preset == "paper") p.dob_csmc = DobCsmcParameters<double>::paper();
-    else if (preset == "tuned") p.dob_csmc = tuned_dob_csmc_parameters<double>();
-    else if (preset == "robust") p.dob_csmc = robust_dob_csmc_parameters<double>();
-    else return false;
-  }
-  *out = p;
-  return true;
+  for (const Preset& p : controller_entry(kind).presets)
+    if (p.name == preset) {
+      ControllerParameters c;
+      c.kind = kind;
+      p.apply(&c);
+      *out = c;
+      return true;
+    }
+  return false;
 }
 
 /// Applies a JSON object of knob values ({"eps_t": 1.2, ...}) with range checks and key paths.
@@ -214,31 +363,32 @@ inline nlohmann::json knobs_to_json(const ControllerParameters& p) {
 }
 
 /// Checks the parameters with the controller's own validate().
-inline ConfigError validate(const ControllerParameters& p) {
-  switch (p.kind) {
-    case ControllerKind::kDiEnmpc: return p.di_enmpc.validate();
-    case ControllerKind::kEnmpc: return p.enmpc.validate();
-    case ControllerKind::kDobCsmc: break;
-  }
-  return p.dob_csmc.validate();
-}
+inline ConfigError validate(const ControllerParameters& p) { return controller_entry(p.kind).validate(p); }
 
 /// Builds the controller; nullptr with `*error` set when the parameters are refused.
 inline std::unique_ptr<Controller<double>> make_controller(const ControllerParameters& p, ConfigError* error) {
-  const auto build = [&](auto expected) -> std::unique_ptr<Controller<double>> {
-    if (!expected.ok()) {
-      *error = expected.error();
-      return nullptr;
+  return controller_entry(p.kind).make(p, error);
+}
+
+/// The knob table (`heli-sim knobs`): every controller's knobs with their ranges and what they
+/// set; as Markdown, the table of docs/results.md ("Tuning").
+inline std::string knob_table(bool markdown) {
+  std::string s = markdown ? "| controller | knob | range | unit | sets | tuner searches it |\n|---|---|---|---|---|---|\n"
+                           : "";
+  char range[64];
+  for (const ControllerEntry& c : controller_table())
+    for (const Knob& k : c.knobs) {
+      std::snprintf(range, sizeof range, "[%g, %g]", k.lo, k.hi);
+      const char* searched = k.refinement ? "when its start preset has it on" : "yes";
+      if (markdown)
+        s += std::string("| ") + c.name + " | `" + k.key + "` | " + range + " | " + k.unit + " | `" + k.sets + "`" +
+             (k.note.empty() ? "" : " (" + k.note + ")") + " | " + searched + " |\n";
+      else
+        s += std::string(c.name) + "  " + k.key + "  " + range + (*k.unit ? std::string(" ") + k.unit : "") +
+             "  sets " + k.sets + (k.note.empty() ? "" : " (" + k.note + ")") + (k.refinement ? "  (refinement)" : "") +
+             "\n";
     }
-    using C = std::decay_t<decltype(expected.value())>;
-    return std::make_unique<C>(std::move(expected.value()));
-  };
-  switch (p.kind) {
-    case ControllerKind::kDiEnmpc: return build(DiEnmpcController<double>::create(p.di_enmpc));
-    case ControllerKind::kEnmpc: return build(EnmpcDobController<double>::create(p.enmpc));
-    case ControllerKind::kDobCsmc: break;
-  }
-  return build(DobCsmcController<double>::create(p.dob_csmc));
+  return s;
 }
 
 /// A controller section of a scenario or the command line: {"name": ..., "preset": ...,
@@ -254,7 +404,7 @@ inline bool controller_spec_from_json(const nlohmann::json& j, const std::string
   JsonObject o(j, path, errors);
   std::string name = controller_name(spec->kind);
   if (o.string("name", &name) && !controller_from_name(name, &spec->kind))
-    errors->add(path + ".name", "\"" + name + "\" is not one of \"di-enmpc\", \"enmpc\", \"dob-csmc\"");
+    errors->add(path + ".name", "\"" + name + "\" is not one of " + controller_names(true));
   o.string("preset", &spec->preset);
   if (!preset_parameters(spec->kind, spec->preset, &spec->parameters)) {
     std::string names;

@@ -22,6 +22,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "tool/files.hpp"
+
 namespace helicontrol::tool {
 
 /// Every error found in one file, in the order found.
@@ -39,6 +41,45 @@ class JsonErrors {
  private:
   std::vector<std::string> list_;
 };
+
+/// Why a JSON file could not be loaded: it could not be read, or it is not JSON (nlohmann's message,
+/// which gives the line, column and byte of the parse error).
+struct JsonFileError {
+  bool unreadable = false;
+  std::string reason;
+  /// As an entry of a file's JsonErrors, whose path is the file's.
+  std::string what() const { return (unreadable ? "cannot read the file: " : "not valid JSON: ") + reason; }
+  /// As the tools' file errors (tool/files.hpp): "cannot read PATH: REASON", "PATH: not valid JSON: ...".
+  std::string message(const std::string& path) const {
+    return unreadable ? "cannot read " + path + ": " + reason : path + ": " + what();
+  }
+};
+
+/// Reads and parses the JSON file at `path`; `comments` accepts // and /* */ comments (the
+/// hand-written inputs). On failure returns false with the reason in *error.
+inline bool load_json_file(const std::string& path, nlohmann::json* out, JsonFileError* error, bool comments = true) {
+  std::string text;
+  if (!read_text_file(path, &text, &error->reason)) {
+    error->unreadable = true;
+    return false;
+  }
+  try {
+    *out = nlohmann::json::parse(text, nullptr, true, comments);
+  } catch (const nlohmann::json::parse_error& e) {
+    error->unreadable = false;
+    error->reason = e.what();
+    return false;
+  }
+  return true;
+}
+
+/// load_json_file for a file whose errors are collected by key path: a failure is the file's entry.
+inline bool load_json_file(const std::string& path, nlohmann::json* out, JsonErrors* errors) {
+  JsonFileError e;
+  if (load_json_file(path, out, &e)) return true;
+  errors->add(path, e.what());
+  return false;
+}
 
 /// A closed or open numeric interval; open ends exclude the bound.
 struct Range {

@@ -9,7 +9,6 @@
 #include <string>
 
 #include "helicontrol/sim/scenario.hpp"
-#include "tool/files.hpp"
 #include "tool/json_reader.hpp"
 
 namespace helicontrol::tool {
@@ -278,18 +277,8 @@ inline nlohmann::json scenario_to_json(const ScenarioFile& f) {
 
 /// Reads and checks a scenario file. On failure returns false with every error in `errors`.
 inline bool load_scenario_file(const std::string& path, ScenarioFile* out, JsonErrors* errors) {
-  std::string text, reason;
-  if (!read_text_file(path, &text, &reason)) {
-    errors->add(path, "cannot read the file: " + reason);
-    return false;
-  }
   nlohmann::json j;
-  try {
-    j = nlohmann::json::parse(text, nullptr, true, /*ignore_comments=*/true);
-  } catch (const nlohmann::json::parse_error& e) {
-    errors->add(path, std::string("not valid JSON: ") + e.what());
-    return false;
-  }
+  if (!load_json_file(path, &j, errors)) return false;
   *out = scenario_from_json(j, errors);
   return errors->empty();
 }
