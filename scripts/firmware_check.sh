@@ -28,13 +28,13 @@ step_allowed="sinf cosf sincosf sqrtf floorf atan2f asinf expf memcpy memset mem
 # Additionally allowed outside the steps (construction, validation messages, vtables):
 #   snprintf           ConfigError messages (fixed buffers)
 #   sqrt               double-precision construction checks (time scales, observer poles)
-#   malloc free        Eigen's heap fallback for large blocked solves (unreachable for the fixed
-#                      small sizes of the gain computation, which use stack buffers)
-#   __cxa_guard_*      Eigen's cached cache-size query in those blocked solves
 #   _ZdlPvj            operator delete, referenced by the deleting destructors in the vtables
 #   acosf              the thrust-margin tilt limit of DI-ENMPC, computed once at construction
 #                      (control/di_enmpc_refinements.hpp)
-init_allowed="snprintf sqrt malloc free __cxa_guard_acquire __cxa_guard_release _ZdlPvj acosf"
+# (malloc, free and __cxa_guard_*, once needed by Eigen's blocked LU in the gain computation, are no
+# longer referenced since the library solves its small systems itself, core/small_lu.hpp: an image
+# without a heap links.)
+init_allowed="snprintf sqrt _ZdlPvj acosf"
 
 cpu_flags=(-mcpu=cortex-m7 -mthumb -mfpu=fpv5-d16 -mfloat-abi=hard)
 # EIGEN_DONT_VECTORIZE: the M7 has no SIMD unit Eigen could use; stating it keeps Eigen from

@@ -170,10 +170,10 @@ ConfigError validate_sampled_error_dynamics(const Eigen::Matrix<S, Rho, 1>& K, S
   const auto roots = polynomial_roots<Rho>(p);
   std::complex<double> lambda = roots[0];
   for (const auto& r : roots) {
-    const double m = std::abs(1.0 + t * r), m_worst = std::abs(1.0 + t * lambda);
+    const double m = abs_one_plus(t, r), m_worst = abs_one_plus(t, lambda);
     if (m > m_worst || (m == m_worst && r.imag() > lambda.imag())) lambda = r;
   }
-  const double mag = std::abs(1.0 + t * lambda);
+  const double mag = abs_one_plus(t, lambda);
   char rule[176];
   std::snprintf(rule, sizeof rule,
                 "sampled error dynamics unstable: |1 + T lambda| = %.6g must be < 1 (T = %.6g s, lambda = "

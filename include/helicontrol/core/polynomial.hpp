@@ -68,6 +68,35 @@ template <int N> std::array<double, N + 1> unit_disk_shift(const std::array<doub
   return q;
 }
 
+namespace polynomial_detail {
+
+/// Complex arithmetic written out on (re, im) pairs: std::complex's operators call the C runtime's
+/// Annex G helpers (__muldc3, __divdc3) for their NaN and infinity rules, which a firmware image
+/// need not carry for a configuration-time root finder (scripts/firmware_check.sh).
+struct Cx {
+  double re, im;
+};
+inline Cx operator+(Cx a, Cx b) noexcept { return {a.re + b.re, a.im + b.im}; }
+inline Cx operator-(Cx a, Cx b) noexcept { return {a.re - b.re, a.im - b.im}; }
+inline Cx operator*(Cx a, Cx b) noexcept { return {a.re * b.re - a.im * b.im, a.re * b.im + a.im * b.re}; }
+/// a / b by Smith's method (no overflow of |b|² for large b).
+inline Cx operator/(Cx a, Cx b) noexcept {
+  if (std::abs(b.re) >= std::abs(b.im)) {
+    const double r = b.im / b.re, d = b.re + b.im * r;
+    return {(a.re + a.im * r) / d, (a.im - a.re * r) / d};
+  }
+  const double r = b.re / b.im, d = b.re * r + b.im;
+  return {(a.re * r + a.im) / d, (a.im * r - a.re) / d};
+}
+inline double magnitude(Cx a) noexcept { return std::sqrt(a.re * a.re + a.im * a.im); }
+
+}  // namespace polynomial_detail
+
+/// |1 + t z| for a complex z, without std::complex arithmetic (see polynomial_detail::Cx).
+inline double abs_one_plus(double t, const std::complex<double>& z) noexcept {
+  return polynomial_detail::magnitude({1.0 + t * z.real(), t * z.imag()});
+}
+
 /// All N roots of p(x) = Σ c[i] x^i (c[N] ≠ 0) by the Durand–Kerner iteration from the
 /// customary start points r (0.4 + 0.9 i)^k, r the Cauchy bound. Converges for simple roots
 /// (quadratically) and, more slowly, for multiple ones; stops when no root moves by more than
@@ -75,37 +104,40 @@ template <int N> std::array<double, N + 1> unit_disk_shift(const std::array<doub
 /// separated roots of the gain polynomials; meant for messages and reports.
 template <int N> std::array<std::complex<double>, N> polynomial_roots(const std::array<double, N + 1>& c) noexcept {
   static_assert(N >= 1, "polynomial_roots: degree must be >= 1");
-  using C = std::complex<double>;
+  using polynomial_detail::Cx;
   const double lead = c[static_cast<std::size_t>(N)];
   double bound = 0.0;
   for (int i = 0; i < N; ++i) bound = std::fmax(bound, std::abs(c[static_cast<std::size_t>(i)] / lead));
   bound += 1.0;  // Cauchy: every root has |x| <= 1 + max |c_i / c_N|
-  std::array<C, N> z;
-  const C seed(0.4, 0.9);
-  C power(bound, 0.0);
+  std::array<Cx, N> z;
+  const Cx seed{0.4, 0.9};
+  Cx power{bound, 0.0};
   for (int k = 0; k < N; ++k) {
     z[static_cast<std::size_t>(k)] = power;
-    power *= seed;
+    power = power * seed;
   }
-  auto eval = [&](const C& x) {
-    C v(c[static_cast<std::size_t>(N)] / lead, 0.0);
-    for (int i = N - 1; i >= 0; --i) v = v * x + c[static_cast<std::size_t>(i)] / lead;
+  auto eval = [&](const Cx& x) {  // Horner on the monic p / c_N
+    Cx v{1.0, 0.0};
+    for (int i = N - 1; i >= 0; --i) v = v * x + Cx{c[static_cast<std::size_t>(i)] / lead, 0.0};
     return v;
   };
   for (int sweep = 0; sweep < 500; ++sweep) {
     bool moved = false;
     for (int k = 0; k < N; ++k) {
-      C den(1.0, 0.0);
+      Cx den{1.0, 0.0};
       for (int j = 0; j < N; ++j)
-        if (j != k) den *= z[static_cast<std::size_t>(k)] - z[static_cast<std::size_t>(j)];
-      if (den == C(0.0, 0.0)) den = C(1e-300, 0.0);
-      const C step = eval(z[static_cast<std::size_t>(k)]) / den;
-      z[static_cast<std::size_t>(k)] -= step;
-      if (std::abs(step) > 1e-14 * (1.0 + std::abs(z[static_cast<std::size_t>(k)]))) moved = true;
+        if (j != k) den = den * (z[static_cast<std::size_t>(k)] - z[static_cast<std::size_t>(j)]);
+      if (den.re == 0.0 && den.im == 0.0) den.re = 1e-300;
+      const Cx step = eval(z[static_cast<std::size_t>(k)]) / den;
+      z[static_cast<std::size_t>(k)] = z[static_cast<std::size_t>(k)] - step;
+      if (polynomial_detail::magnitude(step) > 1e-14 * (1.0 + polynomial_detail::magnitude(z[static_cast<std::size_t>(k)])))
+        moved = true;
     }
     if (!moved) break;
   }
-  return z;
+  std::array<std::complex<double>, N> out;
+  for (int k = 0; k < N; ++k) out[static_cast<std::size_t>(k)] = {z[static_cast<std::size_t>(k)].re, z[static_cast<std::size_t>(k)].im};
+  return out;
 }
 
 }  // namespace helicontrol

@@ -37,7 +37,10 @@ inline std::array<double, 3> singular_values_3x3(std::array<std::array<double, 3
       // The rotation that zeroes the off-diagonal entry of the 2×2 Gram block [[α, γ], [γ, β]]:
       // ζ = (β − α)/(2γ), t = sign(ζ)/(|ζ| + √(1 + ζ²)) (the smaller root), c = 1/√(1 + t²), s = c t.
       const double zeta = (beta - alpha) / (2.0 * gamma);
-      const double t = (zeta >= 0.0 ? 1.0 : -1.0) / (std::abs(zeta) + std::hypot(1.0, zeta));
+      // √(1 + ζ²) without std::hypot (a library call a firmware image need not carry): beyond
+      // |ζ| = 1e150 the square would overflow and √(1 + ζ²) = |ζ| to working precision.
+      const double root = std::abs(zeta) > 1e150 ? std::abs(zeta) : std::sqrt(1.0 + zeta * zeta);
+      const double t = (zeta >= 0.0 ? 1.0 : -1.0) / (std::abs(zeta) + root);
       const double c = 1.0 / std::sqrt(1.0 + t * t);
       const double s = c * t;
       for (int k = 0; k < 3; ++k) {
