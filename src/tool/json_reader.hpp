@@ -175,6 +175,9 @@ class JsonObject {
 
   /// A string that must be one of `allowed`; returns its index through `*index`.
   bool choice(const char* key, std::initializer_list<const char*> allowed, int* index) {
+    return choice(key, std::vector<const char*>(allowed), index);
+  }
+  bool choice(const char* key, const std::vector<const char*>& allowed, int* index) {
     const nlohmann::json* v = find(key);
     if (!v) return false;
     if (!v->is_string()) {
@@ -277,6 +280,14 @@ class JsonObject {
     if (!valid_) return;
     for (auto it = j_->begin(); it != j_->end(); ++it)
       if (!seen_.count(it.key())) errors_->add(child(it.key().c_str()), "unknown key");
+  }
+
+  /// The value of a key read elsewhere (nullptr when absent); marks it as known.
+  const nlohmann::json* raw(const char* key) { return find(key); }
+
+  /// Adds an error at `key` of this object (its own path for an empty key).
+  void error(const std::string& key, const std::string& what) {
+    errors_->add(key.empty() ? path_ : child(key.c_str()), what);
   }
 
   /// Marks a key as known without reading it (read elsewhere).

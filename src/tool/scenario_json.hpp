@@ -6,7 +6,13 @@
 // assembled simulation, whose field names are the same key paths.
 #pragma once
 
+#include <cmath>
+#include <cstdint>
+#include <functional>
+#include <limits>
 #include <string>
+#include <type_traits>
+#include <vector>
 
 #include "helicontrol/sim/scenario.hpp"
 #include "tool/json_reader.hpp"
@@ -24,13 +30,26 @@ struct ScenarioFile {
 
 namespace scenario_json_detail {
 
-inline void read_channel(JsonObject o, SensorChannelParameters<double>* c) {
-  o.vector("noise_sigma", 3, &c->noise_sigma, Range::non_negative());
-  o.vector("bias", 3, &c->bias);
-  o.vector("bias_walk_sigma", 3, &c->bias_walk_sigma, Range::non_negative());
-  o.integer("delay_ticks", &c->delay_ticks, 0, kMaxSensorDelayTicks);
-  o.finish();
-}
+// Every key of a scenario file, once: its name, its type and range, and where it lives in
+// ScenarioFile / Scenario<double>. scenario_from_json and scenario_to_json both walk this table,
+// so a key cannot be read and not written, or written under another name.
+//
+// The ranges are the file format's: each key's own rule, all of a file's errors at once (the
+// library's validate() stops at the first and does not know the format's bounds, e.g.
+// duration_s < 36000). Some of them the reader needs before it can build the object at all: the
+// capacity of fixed arrays (gusts, faults, sensor and fault delays) and the lengths of vectors.
+// validate() then checks the assembled scenario (cross-field and the simulation's own rules).
+
+/// One key of an object whose target is a T: how it is read into a T and written from one.
+template <typename T> struct Key {
+  std::function<void(JsonObject&, T&)> read;
+  std::function<void(nlohmann::json&, const T&)> write;
+};
+template <typename T> using Keys = std::vector<Key<T>>;
+
+/// `at` is one generic accessor `[](auto& t) -> auto& { return t.member; }`, for reading and
+/// writing alike.
+#define HELICONTROL_AT(path) [](auto& t) -> auto& { return t.path; }
 
 inline nlohmann::json vec(const double* v, int n) {
   nlohmann::json a = nlohmann::json::array();
@@ -39,158 +58,256 @@ inline nlohmann::json vec(const double* v, int n) {
 }
 template <typename V> nlohmann::json vec(const V& v) { return vec(v.data(), static_cast<int>(v.size())); }
 
-inline nlohmann::json channel_json(const SensorChannelParameters<double>& c) {
-  return {{"noise_sigma", vec(c.noise_sigma)},
-          {"bias", vec(c.bias)},
-          {"bias_walk_sigma", vec(c.bias_walk_sigma)},
-          {"delay_ticks", c.delay_ticks}};
+/// A number; `finite_only` writes it only when finite (a fault's duration: absent = to the end).
+template <typename T, typename At>
+Key<T> number(const char* key, At at, Range range = Range::any(), bool finite_only = false) {
+  return {[=](JsonObject& o, T& t) { o.number(key, &at(t), range); },
+          [=](nlohmann::json& j, const T& t) {
+            if (!finite_only || std::isfinite(at(t))) j[key] = at(t);
+          }};
 }
+template <typename T, typename At> Key<T> integer(const char* key, At at, std::int64_t lo, std::int64_t hi) {
+  return {[=](JsonObject& o, T& t) { o.integer(key, &at(t), lo, hi); },
+          [=](nlohmann::json& j, const T& t) { j[key] = at(t); }};
+}
+template <typename T, typename At> Key<T> integers(const char* key, At at, std::int64_t lo, std::int64_t hi,
+                                                    std::size_t min_len, std::size_t max_len) {
+  return {[=](JsonObject& o, T& t) { o.integer_list(key, &at(t), lo, hi, min_len, max_len); },
+          [=](nlohmann::json& j, const T& t) { j[key] = at(t); }};
+}
+template <typename T, typename At> Key<T> vector(const char* key, int n, At at, Range range = Range::any()) {
+  return {[=](JsonObject& o, T& t) { o.vector(key, n, &at(t), range); },
+          [=](nlohmann::json& j, const T& t) { j[key] = vec(at(t)); }};
+}
+template <typename T, typename At> Key<T> boolean(const char* key, At at) {
+  return {[=](JsonObject& o, T& t) { o.boolean(key, &at(t)); },
+          [=](nlohmann::json& j, const T& t) { j[key] = at(t); }};
+}
+/// A string; `omit_empty` leaves an empty one out of the written file.
+template <typename T, typename At> Key<T> text(const char* key, At at, bool omit_empty = false) {
+  return {[=](JsonObject& o, T& t) { o.string(key, &at(t)); },
+          [=](nlohmann::json& j, const T& t) {
+            if (!omit_empty || !at(t).empty()) j[key] = at(t);
+          }};
+}
+/// An enum spelt by `names`, in the enum's order.
+template <typename T, typename At> Key<T> choice(const char* key, std::vector<const char*> names, At at) {
+  return {[=](JsonObject& o, T& t) {
+            using E = std::decay_t<decltype(at(t))>;
+            int i = 0;
+            if (o.choice(key, names, &i)) at(t) = static_cast<E>(i);
+          },
+          [=](nlohmann::json& j, const T& t) { j[key] = names[static_cast<std::size_t>(at(t))]; }};
+}
+/// A named starting point that replaces a part of T ("base", "sensors.preset"): read, never
+/// written (the written file lists everything it set).
+template <typename T> Key<T> preset(const char* key, std::vector<const char*> names, std::function<void(T&, int)> apply) {
+  return {[=](JsonObject& o, T& t) {
+            int i = 0;
+            if (o.choice(key, names, &i)) apply(t, i);
+          },
+          [](nlohmann::json&, const T&) {}};
+}
+/// The keys of a member of T, at the same level of the file.
+template <typename T, typename At, typename U> Key<T> members(At at, Keys<U> keys) {
+  return {[=](JsonObject& o, T& t) {
+            for (const Key<U>& k : keys) k.read(o, at(t));
+          },
+          [=](nlohmann::json& j, const T& t) {
+            for (const Key<U>& k : keys) k.write(j, at(t));
+          }};
+}
+/// A nested object; `check` runs after its keys (a rule between them, reported at its path).
+template <typename T>
+Key<T> object(const char* key, Keys<T> keys, std::function<void(JsonObject&, const T&)> check = nullptr) {
+  return {[=](JsonObject& o, T& t) {
+            JsonObject c = o.object(key);
+            for (const Key<T>& k : keys) k.read(c, t);
+            c.finish();
+            if (check) check(c, t);
+          },
+          [=](nlohmann::json& j, const T& t) {
+            nlohmann::json c = nlohmann::json::object();
+            for (const Key<T>& k : keys) k.write(c, t);
+            j[key] = c;
+          }};
+}
+/// An array of up to `max` objects of type E that, when present, replaces T's list: `clear`
+/// empties it, `add` appends, `count` and `get` read it back. `required`: a key every element needs.
+template <typename T, typename E> struct ListAccess {
+  std::function<void(T&)> clear;
+  std::function<void(T&, const E&)> add;
+  std::function<int(const T&)> count;
+  std::function<const E&(const T&, int)> get;
+};
+template <typename T, typename E>
+Key<T> list(const char* key, std::size_t max, Keys<E> keys, ListAccess<T, E> access, const char* required = nullptr) {
+  return {[=](JsonObject& o, T& t) {
+            if (!o.has(key)) return;
+            std::vector<JsonObject> elements = o.object_list(key, max);
+            access.clear(t);
+            for (JsonObject& e : elements) {
+              E x;
+              if (required && !e.has(required)) e.error(required, "is required");
+              for (const Key<E>& k : keys) k.read(e, x);
+              e.finish();
+              access.add(t, x);
+            }
+          },
+          [=](nlohmann::json& j, const T& t) {
+            nlohmann::json a = nlohmann::json::array();
+            for (int i = 0; i < access.count(t); ++i) {
+              nlohmann::json e = nlohmann::json::object();
+              for (const Key<E>& k : keys) k.write(e, access.get(t, i));
+              a.push_back(e);
+            }
+            j[key] = a;
+          }};
+}
+
+using Sc = Scenario<double>;
+
+inline Keys<SensorChannelParameters<double>> channel_keys() {
+  using C = SensorChannelParameters<double>;
+  return {vector<C>("noise_sigma", 3, HELICONTROL_AT(noise_sigma), Range::non_negative()),
+          vector<C>("bias", 3, HELICONTROL_AT(bias)),
+          vector<C>("bias_walk_sigma", 3, HELICONTROL_AT(bias_walk_sigma), Range::non_negative()),
+          integer<C>("delay_ticks", HELICONTROL_AT(delay_ticks), 0, kMaxSensorDelayTicks)};
+}
+
+inline Keys<Sc> scenario_keys() {
+  using G = DiscreteGust<double>;
+  using F = Fault<double>;
+  const auto channel = [](const char* key, auto at) {
+    return object<Sc>(key, {members<Sc>(at, channel_keys())});
+  };
+  const Keys<G> gust = {number<G>("start_s", HELICONTROL_AT(start_s)),
+                        number<G>("rise_s", HELICONTROL_AT(rise_s), Range::positive()),
+                        number<G>("hold_s", HELICONTROL_AT(hold_s), Range::non_negative()),
+                        vector<G>("amplitude_ned_mps", 3, HELICONTROL_AT(amplitude_ned), Range::closed(-100.0, 100.0)),
+                        choice<G>("shape", {"pulse", "ramp-hold"}, HELICONTROL_AT(shape))};
+  const Keys<F> fault = {
+      choice<F>("kind",
+                {"sensor-dropout", "sensor-stuck", "sensor-bias-step", "sensor-noise", "sensor-delay", "actuator-stuck",
+                 "thrust-loss", "actuator-lag"},
+                HELICONTROL_AT(kind)),
+      number<F>("start_s", HELICONTROL_AT(start_s)),
+      number<F>("duration_s", HELICONTROL_AT(duration_s), Range::positive(), /*finite_only=*/true),
+      choice<F>("group", {"position", "velocity", "euler", "body_rate"}, HELICONTROL_AT(group)),
+      integer<F>("actuator", HELICONTROL_AT(actuator), 0, 3),
+      vector<F>("value", 3, HELICONTROL_AT(value)),
+      number<F>("scale", HELICONTROL_AT(scale), Range::positive()),
+      integer<F>("ticks", HELICONTROL_AT(ticks), 1, kMaxFaultDelayTicks)};
+  const ListAccess<Sc, G> gusts{[](Sc& s) { s.wind.num_gusts = 0; }, [](Sc& s, const G& g) { s.wind.add_gust(g); },
+                                [](const Sc& s) { return s.wind.num_gusts; },
+                                [](const Sc& s, int i) -> const G& { return s.wind.gusts[static_cast<std::size_t>(i)]; }};
+  const ListAccess<Sc, F> faults{[](Sc& s) { s.faults = FaultSchedule<double>(); },
+                                 [](Sc& s, const F& f) { s.faults.add(f); }, [](const Sc& s) { return s.faults.count; },
+                                 [](const Sc& s, int i) -> const F& { return s.faults.faults[static_cast<std::size_t>(i)]; }};
+  return {
+      number<Sc>("duration_s", HELICONTROL_AT(duration_s), Range::open(0.0, 36000.0)),
+      number<Sc>("control_period_s", HELICONTROL_AT(control_period), Range::open(0.0, 1.0)),
+      integer<Sc>("substeps", HELICONTROL_AT(substeps), 1, 1000),
+      integers<Sc>("seeds", HELICONTROL_AT(seeds), 0, std::numeric_limits<std::int64_t>::max(), 1, 1000),
+      object<Sc>(
+          "reference",
+          {choice<Sc>("profile", {"paper", "figure-eight", "hold"}, HELICONTROL_AT(reference.kind)),
+           choice<Sc>("derivatives", {"analytic", "numerical"}, HELICONTROL_AT(reference.derivatives)),
+           object<Sc>("paper",
+                      {vector<Sc>("hold_position_m", 3, HELICONTROL_AT(reference.paper.hold_position)),
+                       number<Sc>("circle_start_s", HELICONTROL_AT(reference.paper.circle_start), Range::non_negative()),
+                       number<Sc>("circle_end_s", HELICONTROL_AT(reference.paper.circle_end), Range::non_negative()),
+                       number<Sc>("radius_m", HELICONTROL_AT(reference.paper.radius), Range::non_negative()),
+                       number<Sc>("omega_rad_s", HELICONTROL_AT(reference.paper.omega)),
+                       number<Sc>("circle_altitude_z_m", HELICONTROL_AT(reference.paper.circle_altitude_z)),
+                       number<Sc>("z_filter_omega_rad_s", HELICONTROL_AT(reference.paper.z_filter_omega),
+                                  Range::positive())},
+                      [](JsonObject& o, const Sc& s) {
+                        if (s.reference.paper.circle_end < s.reference.paper.circle_start)
+                          o.error("circle_end_s", "must be >= circle_start_s");
+                      }),
+           object<Sc>("figure_eight",
+                      {vector<Sc>("start_position_m", 3, HELICONTROL_AT(reference.figure_eight.start_position)),
+                       number<Sc>("start_yaw_rad", HELICONTROL_AT(reference.figure_eight.start_yaw)),
+                       number<Sc>("step_time_s", HELICONTROL_AT(reference.figure_eight.step_time), Range::non_negative()),
+                       vector<Sc>("step_position_m", 3, HELICONTROL_AT(reference.figure_eight.step_position)),
+                       number<Sc>("step_yaw_rad", HELICONTROL_AT(reference.figure_eight.step_yaw)),
+                       number<Sc>("eight_start_s", HELICONTROL_AT(reference.figure_eight.eight_start),
+                                  Range::non_negative()),
+                       number<Sc>("eight_end_s", HELICONTROL_AT(reference.figure_eight.eight_end), Range::non_negative()),
+                       number<Sc>("amplitude_m", HELICONTROL_AT(reference.figure_eight.amplitude), Range::non_negative()),
+                       number<Sc>("omega_rad_s", HELICONTROL_AT(reference.figure_eight.omega))},
+                      [](JsonObject& o, const Sc& s) {
+                        const FigureEightProfile<double>& fe = s.reference.figure_eight;
+                        if (!(fe.step_time <= fe.eight_start && fe.eight_start <= fe.eight_end))
+                          o.error("", "needs step_time_s <= eight_start_s <= eight_end_s");
+                      }),
+           object<Sc>("hold", {vector<Sc>("position_m", 3, HELICONTROL_AT(reference.hold.position)),
+                               number<Sc>("yaw_rad", HELICONTROL_AT(reference.hold.yaw))})}),
+      object<Sc>("metrics", {number<Sc>("exclude_from_s", HELICONTROL_AT(window.exclude_from_s)),
+                             number<Sc>("exclude_to_s", HELICONTROL_AT(window.exclude_to_s))}),
+      object<Sc>("start",
+                 {vector<Sc>("offset_m", 3, HELICONTROL_AT(start_offset), Range::closed(-50.0, 50.0)),
+                  vector<Sc>("euler_offset_rad", 3, HELICONTROL_AT(start_euler_offset), Range::closed(-1.4, 1.4))}),
+      object<Sc>("plant",
+                 {number<Sc>("mass_scale", HELICONTROL_AT(perturbation.mass_scale), Range::open(0.0, 10.0)),
+                  number<Sc>("inertia_scale", HELICONTROL_AT(perturbation.inertia_scale), Range::open(0.0, 10.0)),
+                  number<Sc>("K_beta", HELICONTROL_AT(perturbation.K_beta), Range::closed(0.0, 100.0)),
+                  number<Sc>("s_T", HELICONTROL_AT(perturbation.s_T), Range::closed(-1.0, 1.0)),
+                  number<Sc>("drag_rate", HELICONTROL_AT(drag_rate), Range::non_negative()),
+                  vector<Sc>("actuator_tau_s", 4, HELICONTROL_AT(actuator_tau), Range::closed(0.0, 10.0)),
+                  number<Sc>("max_tilt_rad", HELICONTROL_AT(max_tilt), Range::open(0.0, 1.5))}),
+      object<Sc>("wind", {number<Sc>("w20_mps", HELICONTROL_AT(wind.w20_mps), Range::closed(0.0, 100.0)),
+                          number<Sc>("from_direction_rad", HELICONTROL_AT(wind.from_direction_rad)),
+                          number<Sc>("turbulence_scale", HELICONTROL_AT(wind.turbulence_scale), Range::closed(0.0, 10.0)),
+                          number<Sc>("speed_floor_mps", HELICONTROL_AT(wind.speed_floor_mps), Range::positive()),
+                          boolean<Sc>("start_stationary", HELICONTROL_AT(wind.start_stationary)),
+                          list<Sc, G>("gusts", kMaxWindGusts, gust, gusts)}),
+      object<Sc>("sensors", {preset<Sc>("preset", {"ideal", "nominal"},
+                                        [](Sc& s, int i) {
+                                          s.sensors = i == 0 ? SensorParameters<double>::ideal()
+                                                             : SensorParameters<double>::nominal();
+                                        }),
+                             channel("position", HELICONTROL_AT(sensors.position)),
+                             channel("velocity", HELICONTROL_AT(sensors.velocity)),
+                             channel("euler", HELICONTROL_AT(sensors.euler)),
+                             channel("body_rate", HELICONTROL_AT(sensors.body_rate))}),
+      list<Sc, F>("faults", kMaxFaults, fault, faults, "kind"),
+  };
+}
+
+/// The file's keys: the labels, the base, the scenario's keys and the controller section (kept
+/// as JSON; controllers.hpp reads it).
+inline const Keys<ScenarioFile>& file_keys() {
+  using SF = ScenarioFile;
+  static const Keys<SF> keys = {
+      preset<SF>("base", {"paper-benchmark", "tuning"},
+                 [](SF& f, int i) { f.scenario = i == 0 ? Sc::paper_benchmark() : Sc::tuning(); }),
+      text<SF>("name", HELICONTROL_AT(name)),
+      text<SF>("description", HELICONTROL_AT(description), /*omit_empty=*/true),
+      members<SF>(HELICONTROL_AT(scenario), scenario_keys()),
+      Key<SF>{[](JsonObject& o, SF& f) {
+                if (const nlohmann::json* c = o.raw("controller")) f.controller = *c;
+              },
+              [](nlohmann::json& j, const SF& f) {
+                if (!f.controller.is_null()) j["controller"] = f.controller;
+              }},
+  };
+  return keys;
+}
+
+#undef HELICONTROL_AT
 
 }  // namespace scenario_json_detail
 
 /// Reads a scenario from parsed JSON. Errors (with key paths) go to `errors`.
 inline ScenarioFile scenario_from_json(const nlohmann::json& j, JsonErrors* errors) {
-  using namespace scenario_json_detail;
   ScenarioFile f;
   JsonObject root(j, "", errors);
-  int base = -1;
-  if (root.choice("base", {"paper-benchmark", "tuning"}, &base))
-    f.scenario = base == 0 ? Scenario<double>::paper_benchmark() : Scenario<double>::tuning();
-  Scenario<double>& s = f.scenario;
-  root.string("name", &f.name);
-  root.string("description", &f.description);
-  root.number("duration_s", &s.duration_s, Range::open(0.0, 36000.0));
-  root.number("control_period_s", &s.control_period, Range::open(0.0, 1.0));
-  root.integer("substeps", &s.substeps, 1, 1000);
-  root.integer_list("seeds", &s.seeds, 0, std::numeric_limits<std::int64_t>::max(), 1, 1000);
-
-  JsonObject ref = root.object("reference");
-  int kind = static_cast<int>(s.reference.kind);
-  if (ref.choice("profile", {"paper", "figure-eight", "hold"}, &kind)) s.reference.kind = static_cast<ProfileKind>(kind);
-  int deriv = static_cast<int>(s.reference.derivatives);
-  if (ref.choice("derivatives", {"analytic", "numerical"}, &deriv))
-    s.reference.derivatives = static_cast<ReferenceDerivatives>(deriv);
-  {
-    JsonObject p = ref.object("paper");
-    PaperProfile<double>& pp = s.reference.paper;
-    p.vector("hold_position_m", 3, &pp.hold_position);
-    p.number("circle_start_s", &pp.circle_start, Range::non_negative());
-    p.number("circle_end_s", &pp.circle_end, Range::non_negative());
-    p.number("radius_m", &pp.radius, Range::non_negative());
-    p.number("omega_rad_s", &pp.omega);
-    p.number("circle_altitude_z_m", &pp.circle_altitude_z);
-    p.number("z_filter_omega_rad_s", &pp.z_filter_omega, Range::positive());
-    p.finish();
-    if (pp.circle_end < pp.circle_start) errors->add(p.path() + ".circle_end_s", "must be >= circle_start_s");
-  }
-  {
-    JsonObject p = ref.object("figure_eight");
-    FigureEightProfile<double>& fe = s.reference.figure_eight;
-    p.vector("start_position_m", 3, &fe.start_position);
-    p.number("start_yaw_rad", &fe.start_yaw);
-    p.number("step_time_s", &fe.step_time, Range::non_negative());
-    p.vector("step_position_m", 3, &fe.step_position);
-    p.number("step_yaw_rad", &fe.step_yaw);
-    p.number("eight_start_s", &fe.eight_start, Range::non_negative());
-    p.number("eight_end_s", &fe.eight_end, Range::non_negative());
-    p.number("amplitude_m", &fe.amplitude, Range::non_negative());
-    p.number("omega_rad_s", &fe.omega);
-    p.finish();
-    if (!(fe.step_time <= fe.eight_start && fe.eight_start <= fe.eight_end))
-      errors->add(p.path(), "needs step_time_s <= eight_start_s <= eight_end_s");
-  }
-  {
-    JsonObject p = ref.object("hold");
-    p.vector("position_m", 3, &s.reference.hold.position);
-    p.number("yaw_rad", &s.reference.hold.yaw);
-    p.finish();
-  }
-  ref.finish();
-
-  JsonObject metrics = root.object("metrics");
-  metrics.number("exclude_from_s", &s.window.exclude_from_s);
-  metrics.number("exclude_to_s", &s.window.exclude_to_s);
-  metrics.finish();
-
-  JsonObject start = root.object("start");
-  start.vector("offset_m", 3, &s.start_offset, Range::closed(-50.0, 50.0));
-  start.vector("euler_offset_rad", 3, &s.start_euler_offset, Range::closed(-1.4, 1.4));
-  start.finish();
-
-  JsonObject plant = root.object("plant");
-  plant.number("mass_scale", &s.perturbation.mass_scale, Range::open(0.0, 10.0));
-  plant.number("inertia_scale", &s.perturbation.inertia_scale, Range::open(0.0, 10.0));
-  plant.number("K_beta", &s.perturbation.K_beta, Range::closed(0.0, 100.0));
-  plant.number("s_T", &s.perturbation.s_T, Range::closed(-1.0, 1.0));
-  plant.number("drag_rate", &s.drag_rate, Range::non_negative());
-  plant.vector("actuator_tau_s", 4, &s.actuator_tau, Range::closed(0.0, 10.0));
-  plant.number("max_tilt_rad", &s.max_tilt, Range::open(0.0, 1.5));
-  plant.finish();
-
-  JsonObject wind = root.object("wind");
-  wind.number("w20_mps", &s.wind.w20_mps, Range::closed(0.0, 100.0));
-  wind.number("from_direction_rad", &s.wind.from_direction_rad);
-  wind.number("turbulence_scale", &s.wind.turbulence_scale, Range::closed(0.0, 10.0));
-  wind.number("speed_floor_mps", &s.wind.speed_floor_mps, Range::positive());
-  wind.boolean("start_stationary", &s.wind.start_stationary);
-  if (wind.has("gusts")) {
-    std::vector<JsonObject> gusts = wind.object_list("gusts", kMaxWindGusts);
-    s.wind.num_gusts = 0;
-    for (JsonObject& g : gusts) {
-      DiscreteGust<double> gust;
-      g.number("start_s", &gust.start_s);
-      g.number("rise_s", &gust.rise_s, Range::positive());
-      g.number("hold_s", &gust.hold_s, Range::non_negative());
-      g.vector("amplitude_ned_mps", 3, &gust.amplitude_ned, Range::closed(-100.0, 100.0));
-      int shape = 0;
-      if (g.choice("shape", {"pulse", "ramp-hold"}, &shape))
-        gust.shape = shape == 0 ? GustShape::kPulse : GustShape::kRampHold;
-      g.finish();
-      s.wind.add_gust(gust);
-    }
-  }
-  wind.finish();
-
-  JsonObject sensors = root.object("sensors");
-  int preset = -1;
-  if (sensors.choice("preset", {"ideal", "nominal"}, &preset))
-    s.sensors = preset == 0 ? SensorParameters<double>::ideal() : SensorParameters<double>::nominal();
-  if (sensors.has("position")) read_channel(sensors.object("position"), &s.sensors.position);
-  if (sensors.has("velocity")) read_channel(sensors.object("velocity"), &s.sensors.velocity);
-  if (sensors.has("euler")) read_channel(sensors.object("euler"), &s.sensors.euler);
-  if (sensors.has("body_rate")) read_channel(sensors.object("body_rate"), &s.sensors.body_rate);
-  sensors.finish();
-
-  if (root.has("faults")) {
-    s.faults = FaultSchedule<double>();
-    for (JsonObject& o : root.object_list("faults", kMaxFaults)) {
-      Fault<double> fault;
-      int fault_kind = 0;
-      if (!o.has("kind")) errors->add(o.path() + ".kind", "is required");
-      o.choice("kind", {"sensor-dropout", "sensor-stuck", "sensor-bias-step", "sensor-noise", "sensor-delay",
-                        "actuator-stuck", "thrust-loss", "actuator-lag"},
-               &fault_kind);
-      fault.kind = static_cast<FaultKind>(fault_kind);
-      o.number("start_s", &fault.start_s);
-      o.number("duration_s", &fault.duration_s, Range::positive());
-      int group = 0;
-      if (o.choice("group", {"position", "velocity", "euler", "body_rate"}, &group))
-        fault.group = static_cast<SensorGroup>(group);
-      o.integer("actuator", &fault.actuator, 0, 3);
-      o.vector("value", 3, &fault.value);
-      o.number("scale", &fault.scale, Range::positive());
-      o.integer("ticks", &fault.ticks, 1, kMaxFaultDelayTicks);
-      o.finish();
-      s.faults.add(fault);
-    }
-  }
-  root.accept("faults");
-  if (root.has("controller")) f.controller = j.at("controller");
-  root.accept("controller");
+  for (const auto& k : scenario_json_detail::file_keys()) k.read(root, f);
   root.finish();
-
   if (errors->empty()) {
-    const ConfigError e = s.validate();
+    const ConfigError e = f.scenario.validate();
     if (!e.ok()) errors->add("", e.message());
   }
   return f;
@@ -198,80 +315,8 @@ inline ScenarioFile scenario_from_json(const nlohmann::json& j, JsonErrors* erro
 
 /// The complete scenario as JSON (every key written, no "base"): what `heli-sim scenario` prints.
 inline nlohmann::json scenario_to_json(const ScenarioFile& f) {
-  using namespace scenario_json_detail;
-  const Scenario<double>& s = f.scenario;
-  const PaperProfile<double>& pp = s.reference.paper;
-  const FigureEightProfile<double>& fe = s.reference.figure_eight;
-  static const char* const kProfiles[] = {"paper", "figure-eight", "hold"};
-  static const char* const kDerivs[] = {"analytic", "numerical"};
-  nlohmann::json gusts = nlohmann::json::array();
-  for (int i = 0; i < s.wind.num_gusts; ++i) {
-    const DiscreteGust<double>& g = s.wind.gusts[static_cast<std::size_t>(i)];
-    gusts.push_back({{"start_s", g.start_s},
-                     {"rise_s", g.rise_s},
-                     {"hold_s", g.hold_s},
-                     {"amplitude_ned_mps", vec(g.amplitude_ned)},
-                     {"shape", g.shape == GustShape::kPulse ? "pulse" : "ramp-hold"}});
-  }
-  nlohmann::json j;
-  j["name"] = f.name;
-  if (!f.description.empty()) j["description"] = f.description;
-  j["duration_s"] = s.duration_s;
-  j["control_period_s"] = s.control_period;
-  j["substeps"] = s.substeps;
-  j["seeds"] = s.seeds;
-  j["reference"] = {
-      {"profile", kProfiles[static_cast<int>(s.reference.kind)]},
-      {"derivatives", kDerivs[static_cast<int>(s.reference.derivatives)]},
-      {"paper",
-       {{"hold_position_m", vec(pp.hold_position)},
-        {"circle_start_s", pp.circle_start},
-        {"circle_end_s", pp.circle_end},
-        {"radius_m", pp.radius},
-        {"omega_rad_s", pp.omega},
-        {"circle_altitude_z_m", pp.circle_altitude_z},
-        {"z_filter_omega_rad_s", pp.z_filter_omega}}},
-      {"figure_eight",
-       {{"start_position_m", vec(fe.start_position)},
-        {"start_yaw_rad", fe.start_yaw},
-        {"step_time_s", fe.step_time},
-        {"step_position_m", vec(fe.step_position)},
-        {"step_yaw_rad", fe.step_yaw},
-        {"eight_start_s", fe.eight_start},
-        {"eight_end_s", fe.eight_end},
-        {"amplitude_m", fe.amplitude},
-        {"omega_rad_s", fe.omega}}},
-      {"hold", {{"position_m", vec(s.reference.hold.position)}, {"yaw_rad", s.reference.hold.yaw}}}};
-  j["metrics"] = {{"exclude_from_s", s.window.exclude_from_s}, {"exclude_to_s", s.window.exclude_to_s}};
-  j["start"] = {{"offset_m", vec(s.start_offset)}, {"euler_offset_rad", vec(s.start_euler_offset)}};
-  j["plant"] = {{"mass_scale", s.perturbation.mass_scale},
-                {"inertia_scale", s.perturbation.inertia_scale},
-                {"K_beta", s.perturbation.K_beta},
-                {"s_T", s.perturbation.s_T},
-                {"drag_rate", s.drag_rate},
-                {"actuator_tau_s", vec(s.actuator_tau)},
-                {"max_tilt_rad", s.max_tilt}};
-  j["wind"] = {{"w20_mps", s.wind.w20_mps},
-               {"from_direction_rad", s.wind.from_direction_rad},
-               {"turbulence_scale", s.wind.turbulence_scale},
-               {"speed_floor_mps", s.wind.speed_floor_mps},
-               {"start_stationary", s.wind.start_stationary},
-               {"gusts", gusts}};
-  j["sensors"] = {{"position", channel_json(s.sensors.position)},
-                  {"velocity", channel_json(s.sensors.velocity)},
-                  {"euler", channel_json(s.sensors.euler)},
-                  {"body_rate", channel_json(s.sensors.body_rate)}};
-  nlohmann::json faults = nlohmann::json::array();
-  static const char* const kGroups[] = {"position", "velocity", "euler", "body_rate"};
-  for (int i = 0; i < s.faults.count; ++i) {
-    const Fault<double>& x = s.faults.faults[static_cast<std::size_t>(i)];
-    nlohmann::json o = {{"kind", to_string(x.kind)}, {"start_s", x.start_s}, {"group", kGroups[static_cast<int>(x.group)]},
-                        {"actuator", x.actuator}, {"value", vec(x.value)}, {"scale", x.scale}, {"ticks", x.ticks}};
-    if (std::isfinite(x.duration_s)) o["duration_s"] = x.duration_s;  // absent: to the end of the run
-    faults.push_back(o);
-  }
-  j["faults"] = faults;
-  if (!f.controller.is_null()) j["controller"] = f.controller;
+  nlohmann::json j = nlohmann::json::object();
+  for (const auto& k : scenario_json_detail::file_keys()) k.write(j, f);
   return j;
 }
 
