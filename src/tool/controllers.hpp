@@ -373,7 +373,8 @@ inline std::unique_ptr<Controller<double>> make_controller(const ControllerParam
 /// The knob table (`heli-sim knobs`): every controller's knobs with their ranges and what they
 /// set; as Markdown, the table of docs/results.md ("Tuning").
 inline std::string knob_table(bool markdown) {
-  std::string s = markdown ? "| controller | knob | range | unit | sets | tuner searches it |\n|---|---|---|---|---|---|\n"
+  std::string s = markdown ? "| controller | knob | range | unit | sets | tuner searches it |\n"
+                             "|---|---|---|---|---|---|\n"
                            : "";
   char range[64];
   for (const ControllerEntry& c : controller_table())

@@ -101,7 +101,8 @@ template <typename T, typename At> Key<T> choice(const char* key, std::vector<co
 }
 /// A named starting point that replaces a part of T ("base", "sensors.preset"): read, never
 /// written (the written file lists everything it set).
-template <typename T> Key<T> preset(const char* key, std::vector<const char*> names, std::function<void(T&, int)> apply) {
+template <typename T>
+Key<T> preset(const char* key, std::vector<const char*> names, std::function<void(T&, int)> apply) {
   return {[=](JsonObject& o, T& t) {
             int i = 0;
             if (o.choice(key, names, &i)) apply(t, i);
@@ -200,7 +201,9 @@ inline Keys<Sc> scenario_keys() {
       integer<F>("ticks", HELICONTROL_AT(ticks), 1, kMaxFaultDelayTicks)};
   const ListAccess<Sc, G> gusts{[](Sc& s) { s.wind.num_gusts = 0; }, [](Sc& s, const G& g) { s.wind.add_gust(g); },
                                 [](const Sc& s) { return s.wind.num_gusts; },
-                                [](const Sc& s, int i) -> const G& { return s.wind.gusts[static_cast<std::size_t>(i)]; }};
+                                [](const Sc& s, int i) -> const G& {
+                                  return s.wind.gusts[static_cast<std::size_t>(i)];
+                                }};
   const ListAccess<Sc, F> faults{[](Sc& s) { s.faults = FaultSchedule<double>(); },
                                  [](Sc& s, const F& f) { s.faults.add(f); }, [](const Sc& s) { return s.faults.count; },
                                  [](const Sc& s, int i) -> const F& { return s.faults.faults[static_cast<std::size_t>(i)]; }};
