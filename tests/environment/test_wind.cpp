@@ -2,6 +2,7 @@
 // stationary statistics, autocorrelations, gust shapes, determinism and validation.
 #include <gtest/gtest.h>
 
+#include <Eigen/LU>
 #include <unsupported/Eigen/MatrixFunctions>
 
 #include <cmath>

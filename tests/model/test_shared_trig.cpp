@@ -9,6 +9,7 @@
 
 #include <gtest/gtest.h>
 #include <Eigen/Cholesky>
+#include <Eigen/LU>
 
 #include "helicontrol/control/dynamic_inversion.hpp"
 #include "helicontrol/estimate/high_gain_observer.hpp"

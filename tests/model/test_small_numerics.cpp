@@ -13,8 +13,10 @@
 #include <cstring>
 #include <random>
 
+#include <Eigen/Geometry>
 #include <Eigen/LU>
 
+#include "helicontrol/core/math.hpp"
 #include "helicontrol/core/polynomial.hpp"
 #include "helicontrol/core/small_lu.hpp"
 #include "helicontrol/core/small_svd.hpp"
@@ -80,6 +82,37 @@ TEST(SmallLu, MatrixSolveIsEigensBitForBit) {
   expect_columns_match_eigen<1, 2>(21);
   expect_columns_match_eigen<1, 4>(22);
   expect_columns_match_eigen<2, 4>(24);
+}
+
+// The 3×3 and 4×4 determinants the baselines' singularity checks use: Eigen's bits, on random
+// matrices over five decades and on singular ones (the checks compare them with a threshold).
+template <typename S, int N> void expect_determinant_matches_eigen(std::uint64_t seed) {
+  std::mt19937_64 g(seed);
+  std::normal_distribution<double> nd;
+  for (int t = 0; t < 4000; ++t) {
+    Eigen::Matrix<S, N, N> A;
+    for (int i = 0; i < N; ++i)
+      for (int j = 0; j < N; ++j) A(i, j) = S(nd(g) * std::pow(10.0, static_cast<int>(g() % 5) - 2));
+    if (t % 7 == 0) A.row(N - 1) = A.row(0) * S(2);
+    const S expected = A.determinant(), got = determinant(A);
+    ASSERT_EQ(std::memcmp(&expected, &got, sizeof(S)), 0) << "N = " << N << ", draw " << t;
+  }
+}
+
+TEST(SmallLu, DeterminantIsEigensBitForBit) {
+  expect_determinant_matches_eigen<double, 3>(61);
+  expect_determinant_matches_eigen<double, 4>(62);
+  expect_determinant_matches_eigen<float, 3>(63);
+  expect_determinant_matches_eigen<float, 4>(64);
+}
+
+TEST(SmallLu, CrossIsEigensBitForBit) {
+  std::mt19937_64 g(65);
+  std::normal_distribution<double> nd;
+  for (int t = 0; t < 4000; ++t) {
+    const Eigen::Vector3d a(nd(g), nd(g), nd(g)), b(nd(g), nd(g), nd(g));
+    ASSERT_TRUE(same_bits(Eigen::Vector3d(a.cross(b)), cross(a, b))) << "draw " << t;
+  }
 }
 
 // Roots of a real polynomial (lowest coefficient first) from Eigen's eigensolver on the

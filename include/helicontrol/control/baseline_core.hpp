@@ -40,7 +40,7 @@
 #include <cstdint>
 #include <cstdio>
 
-#include <Eigen/LU>  // determinant() of the 3×3 and 4×4 (closed-form cofactors)
+#include <Eigen/Core>
 
 #include "helicontrol/control/measurement_check.hpp"
 #include "helicontrol/core/config_error.hpp"
@@ -103,13 +103,13 @@ BaselineOutputDerivatives<S> baseline_output_derivatives(const HelicopterParamet
   const Vec3<S> W_dot_eta_dot = euler_rate_matrix_dot_times_rate(t, euler_rate);  // Ẇ η̇ (method.md §2.1)
   const S inv_m = S(1) / p.m;
   d.n = R.col(2);                                                          // n = R e3 (method.md §6)
-  d.n_dot = R * omega.cross(e3);                                           // ṅ = R (ω × e3) (method.md §6)
+  d.n_dot = R * cross(omega, e3);                                          // ṅ = R (ω × e3) (method.md §6)
   d.E0 = position - r.position;                                            // (method.md §6)
   d.E1 = velocity - r.velocity;                                            // (method.md §6)
   d.E2 = p.g * e3 - (zeta1 * inv_m) * d.n + d_p_hat - r.acceleration;      // d̂_p: mismatched fix (method.md §6)
   d.E3 = -(zeta2 * d.n + zeta1 * d.n_dot) * inv_m - r.jerk;                // (method.md §6)
-  d.alpha_p = -inv_m * (S(2) * zeta2 * d.n_dot + zeta1 * (R * omega.cross(omega.cross(e3))) +
-                        zeta1 * (R * W_dot_eta_dot.cross(e3)));            // α_p (method.md §6)
+  d.alpha_p = -inv_m * (S(2) * zeta2 * d.n_dot + zeta1 * (R * cross(omega, cross(omega, e3))) +
+                        zeta1 * (R * cross(W_dot_eta_dot, e3)));           // α_p (method.md §6)
   Mat3<S> e3_cross;                                                        // [e3]×
   e3_cross << S(0), S(-1), S(0), S(1), S(0), S(0), S(0), S(0), S(0);
   d.G_p.col(0) = -inv_m * d.n;                                             // ∂p⁽⁴⁾/∂v1 (method.md §6)
@@ -177,7 +177,7 @@ template <typename S> bool decoupling_regular(const HelicopterParameters<S>& p, 
 /// finite. Check decoupling_regular() first for the physical singularity |φ| → π/2.
 template <typename S>
 bool solve_decoupling(const Mat4<S>& G, const Vec3<S>& alpha_p, const Vec4<S>& nu, Vec4<S>* x) noexcept {
-  const S ratio = baseline_detail::hadamard_ratio<S, 4>(G, G.determinant());
+  const S ratio = baseline_detail::hadamard_ratio<S, 4>(G, determinant(G));
   if (!(ratio >= baseline_detail::kMinHadamardRatio<S>)) {
     x->setZero();
     return false;
@@ -197,7 +197,7 @@ bool solve_decoupling(const Mat4<S>& G, const Vec3<S>& alpha_p, const Vec4<S>& n
 template <typename S>
 bool matched_rotational_compensation(const Vec3<S>& a_R, const Mat3<S>& B_R, const Vec3<S>& d_eta_hat,
                                      const Vec3<S>& eta_ddot_des, Vec3<S>* u_r) noexcept {
-  const S ratio = baseline_detail::hadamard_ratio<S, 3>(B_R, B_R.determinant());
+  const S ratio = baseline_detail::hadamard_ratio<S, 3>(B_R, determinant(B_R));
   if (!(ratio >= baseline_detail::kMinHadamardRatio<S>)) return false;
   const Vec3<S> u = lu_solve(B_R, Vec3<S>(eta_ddot_des - a_R - d_eta_hat));  // (method.md §6)
   if (!all_finite(u)) return false;

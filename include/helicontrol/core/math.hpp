@@ -17,6 +17,12 @@ template <typename S> S wrap_angle(S a) {
   return a - two_pi * floor((a + kPi<S>) / two_pi);
 }
 
+/// a × b, the same three products and differences as Eigen's MatrixBase::cross (so the same bits),
+/// without Eigen/Geometry, whose parsing costs every translation unit half a second.
+template <typename S> Vec3<S> cross(const Vec3<S>& a, const Vec3<S>& b) {
+  return Vec3<S>(a(1) * b(2) - a(2) * b(1), a(2) * b(0) - a(0) * b(2), a(0) * b(1) - a(1) * b(0));
+}
+
 /// Elementwise clamp of v to [lo, hi]; a NaN component is returned as lo (never propagated).
 template <typename S> S clamp(S v, S lo, S hi) {
   if (!(v >= lo)) return lo;  // also catches NaN

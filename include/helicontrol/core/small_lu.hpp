@@ -139,6 +139,29 @@ Eigen::Matrix<S, N, M> SmallLu<S, N>::solve_columns(const Eigen::Matrix<S, N, M>
   return x;
 }
 
+/// det A of a 3×3, as Eigen's determinant() computes it (expansion along the first row, the same
+/// products in the same order), so that no Eigen/LU is needed for it.
+template <typename S> S determinant(const Eigen::Matrix<S, 3, 3>& m) noexcept {
+  auto term = [&m](int a, int b, int c) { return m(0, a) * (m(1, b) * m(2, c) - m(1, c) * m(2, b)); };
+  return term(0, 1, 2) - term(1, 0, 2) + term(2, 0, 1);
+}
+
+/// det A of a 4×4, as Eigen's determinant() computes it (2×2 minors of the first two columns,
+/// then the cofactors of the last column; a*b + c written out as Eigen's scalar pmadd does).
+template <typename S> S determinant(const Eigen::Matrix<S, 4, 4>& m) noexcept {
+  auto det2 = [&m](int i0, int i1) { return m(i0, 0) * m(i1, 1) - m(i1, 0) * m(i0, 1); };
+  auto det3 = [&m](int i0, S d0, int i1, S d1, int i2, S d2) {
+    return m(i0, 2) * d0 + (-m(i1, 2) * d1 + m(i2, 2) * d2);
+  };
+  const S d2_01 = det2(0, 1), d2_02 = det2(0, 2), d2_03 = det2(0, 3);
+  const S d2_12 = det2(1, 2), d2_13 = det2(1, 3), d2_23 = det2(2, 3);
+  const S d3_0 = det3(1, d2_23, 2, d2_13, 3, d2_12);
+  const S d3_1 = det3(0, d2_23, 2, d2_03, 3, d2_02);
+  const S d3_2 = det3(0, d2_13, 1, d2_03, 3, d2_01);
+  const S d3_3 = det3(0, d2_12, 1, d2_02, 2, d2_01);
+  return (-m(0, 3) * d3_0 + m(1, 3) * d3_1) + (-m(2, 3) * d3_2 + m(3, 3) * d3_3);
+}
+
 /// x with A x = b, for a small square A (LU with partial pivoting; see the file comment).
 template <typename S, int N>
 Eigen::Matrix<S, N, 1> lu_solve(const Eigen::Matrix<S, N, N>& a, const Eigen::Matrix<S, N, 1>& b) noexcept {

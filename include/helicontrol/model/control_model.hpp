@@ -90,7 +90,7 @@ RotationalTerms<S> rotational_terms(const ModelConstants<S>& m, const Rotational
   r.W_inv = W_inv;                                                      // (method.md §2.1)
   const Vec3<S> eta_dot = euler_rates(Theta);
   const Vec3<S> omega = euler_rate_matrix(t) * eta_dot;                 // omega = W eta_dot
-  r.gyroscopic = omega.cross(m.inertia.cwiseProduct(omega));            // omega x J omega
+  r.gyroscopic = cross(omega, Vec3<S>(m.inertia.cwiseProduct(omega)));  // omega x J omega
   r.wdot_rate = euler_rate_matrix_dot_times_rate(t, eta_dot);           // Wdot eta_dot
   return r;
 }

@@ -6,7 +6,7 @@
 // core/trig.hpp) and shared.
 #pragma once
 
-#include <Eigen/Geometry>
+#include <Eigen/Core>
 
 #include "helicontrol/core/math.hpp"
 #include "helicontrol/core/trig.hpp"
@@ -84,7 +84,7 @@ Vec3<S> euler_acceleration(const EulerTrig<S>& t, const Mat3<S>& W_inv, const Ve
                            const Vec3<S>& eta_dot, const Vec3<S>& tau) {
   const Vec3<S> omega = euler_rate_matrix(t) * eta_dot;
   const Vec3<S> J_omega = inertia.cwiseProduct(omega);
-  const Vec3<S> omega_dot = (tau - omega.cross(J_omega)).cwiseQuotient(inertia);
+  const Vec3<S> omega_dot = (tau - cross(omega, J_omega)).cwiseQuotient(inertia);
   return W_inv * (omega_dot - euler_rate_matrix_dot_times_rate(t, eta_dot));
 }
 

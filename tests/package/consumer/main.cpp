@@ -2,6 +2,8 @@
 // thrust zeroes F_T.
 #include <cstdio>
 
+#include <Eigen/LU>  // determinant()
+
 #include <helicontrol/model/control_model.hpp>
 
 int main() {
