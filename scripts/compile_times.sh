@@ -3,12 +3,13 @@
 # "Compile time"), one compile at a time, with the flags a user's release build would have:
 #   1. examples/fly_all_controllers.cpp, the one-file program that includes the three controllers,
 #      their tuned presets, the simulator and the scenario presets, and flies each controller once,
-#      at -O2 (the target: <= 15 s and <= 1 GB on the 2-core development machine) and at -O0;
+#      at -O2, three times (the target: <= 15 s and <= 1 GB on the 2-core development machine),
+#      and at -O0;
 #   2. each header of include/helicontrol alone, with every class template it defines explicitly
 #      instantiated for double (all their non-template member functions compiled), plus the free
 #      function templates listed below, at -O2.
 # Writes docs/performance/compile_times.txt (or $1). Seconds are wall time (GNU time %e), memory is
-# the compiler's peak resident set (%M). Takes about five minutes.
+# the compiler's peak resident set (%M). Takes about three minutes; run it on an idle machine.
 # Usage: scripts/compile_times.sh [report-file]
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -59,19 +60,30 @@ template std::array<std::complex<double>, 4> polynomial_roots<4>(const std::arra
 } >"$work/head"
 : >"$work/table"
 
-measure "examples/fly_all_controllers.cpp (user program)" -O2 examples/fly_all_controllers.cpp
+# The user program three times at -O2 (the target's case; the table keeps every run, so the spread
+# is visible: a compile on the other core of a 2-core VM slows this one by about a third), once at
+# -O0.
+for run in 1 2 3; do
+  measure "examples/fly_all_controllers.cpp (user program, run $run)" -O2 examples/fly_all_controllers.cpp
+done
 measure "examples/fly_all_controllers.cpp (user program)" -O0 examples/fly_all_controllers.cpp
 
 for header in $(cd include/helicontrol && ls */*.hpp | sort); do
   tu="$work/tu.cpp"
   {
     echo "#include \"helicontrol/$header\""
-    echo "namespace helicontrol {"
-    # template <typename S> class|struct Name  (one scalar parameter): instantiate Name<double>.
-    sed -n -E 's/^template <typename S> (class|struct) ([A-Za-z0-9_]+)( final)? [:{].*/template \1 \2<double>;/p' \
-      "include/helicontrol/$header"
-    if [ -n "${extra[$header]:-}" ]; then echo "${extra[$header]}"; fi
-    echo "}  // namespace helicontrol"
+    # template <typename S> class|struct Name (one scalar parameter), in whatever namespace it is
+    # declared: instantiate ns::Name<double> at global scope.
+    awk '/^namespace [a-z_]+ \{/ { ns[++depth] = $2 } /^\}  \/\/ namespace/ { depth-- }
+         match($0, /^template <typename S> (class|struct) [A-Za-z0-9_]+( final)? [:{]/) {
+           split($0, w, /[ <>]+/); kind = w[4]; name = w[5]; q = ""
+           for (i = 1; i <= depth; i++) q = q ns[i] "::"
+           printf "template %s %s%s<double>;\n", kind, q, name }' "include/helicontrol/$header"
+    if [ -n "${extra[$header]:-}" ]; then
+      echo "namespace helicontrol {"
+      echo "${extra[$header]}"
+      echo "}  // namespace helicontrol"
+    fi
   } >"$tu"
   measure "$header" -O2 "$tu"
 done
