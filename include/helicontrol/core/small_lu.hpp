@@ -7,8 +7,9 @@
 // controllers instantiates five sizes. These loops compile in milliseconds.
 //
 // The arithmetic is Eigen 3.4's for fixed sizes, operation for operation, so every result is
-// bit for bit the one PartialPivLU(A).solve(b) gives (tests/model/test_small_lu.cpp checks this
-// on random and on singular matrices, with the default x86-64 flags):
+// bit for bit the one PartialPivLU(A).solve(b) gives (tests/model/test_small_numerics.cpp checks
+// this for the sizes the library uses, on random and on singular matrices, with the default
+// x86-64 flags):
 //  - factorisation (Doolittle, in place): for k = 0..N−2, the pivot is the first row i ≥ k of
 //    largest |a_ik|; when it is nonzero the rows are swapped and a_ik /= a_kk below it; then,
 //    pivot zero or not, a_ij −= a_ik a_kj on the trailing block;
@@ -96,8 +97,8 @@ template <typename S, int N> struct SmallLu {
     swap_with[static_cast<std::size_t>(N - 1)] = N - 1;
   }
 
-  /// x with A x = b (bit for bit PartialPivLU(A).solve(b) for N <= 8, Eigen's unrolled
-  /// triangular solves).
+  /// x with A x = b (bit for bit PartialPivLU(A).solve(b): Eigen unrolls its triangular solves
+  /// for fixed sizes up to 8, and so does this).
   Eigen::Matrix<S, N, 1> solve(const Eigen::Matrix<S, N, 1>& b) const noexcept {
     Eigen::Matrix<S, N, 1> x = b;
     for (int k = 0; k < N; ++k) {
