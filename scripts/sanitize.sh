@@ -7,9 +7,12 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 build=${1:-build-san}
 bash scripts/install_deps.sh
-# -O1 -g1: the sanitizers' usual optimisation level, and the line tables their stack traces need
-# (full debug information only slows the compile of the template-heavy tests).
-cmake -S . -B "$build" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1 -DNDEBUG" \
+# -O1: the sanitizers' usual optimisation level (at -O0 the Eigen-heavy tests would run many times
+# slower). No debug information by default: a report still names every function of its stack, and
+# line tables (-g1) cost a third of this stage's compile time, the longest stage of .ci/run. For line
+# numbers when reproducing a report: SANITIZE_DEBUG_FLAGS=-g1 bash scripts/sanitize.sh.
+debug_flags=${SANITIZE_DEBUG_FLAGS:-}
+cmake -S . -B "$build" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 $debug_flags -DNDEBUG" \
   -DHELICONTROL_SANITIZE=ON \
   -DHELICONTROL_BUILD_EXAMPLES=OFF -DHELICONTROL_BUILD_TOOLS=OFF >/dev/null
 # Only the binaries of the unit label: the benchmark regression, Google Benchmark and fuzz
