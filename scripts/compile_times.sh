@@ -3,13 +3,13 @@
 # "Compile time"), one compile at a time, with the flags a user's release build would have:
 #   1. examples/fly_all_controllers.cpp, the one-file program that includes the three controllers,
 #      their tuned presets, the simulator and the scenario presets, and flies each controller once,
-#      at -O2, three times (the target: <= 15 s and <= 1 GB on the 2-core development machine),
-#      and at -O0;
+#      at -O2, five times, with their median (the target: <= 15 s and <= 1 GB on the 2-core
+#      development machine), and at -O0;
 #   2. each header of include/helicontrol alone, with every class template it defines explicitly
 #      instantiated for double (all their non-template member functions compiled), plus the free
 #      function templates listed below, at -O2.
-# Writes docs/performance/compile_times.txt (or $1). Seconds are wall time (GNU time %e), memory is
-# the compiler's peak resident set (%M). Takes about three minutes; run it on an idle machine.
+# Writes docs/performance/compile_times.txt (or $1). Seconds are wall time (GNU time %e) and the
+# compiler's CPU time in user mode (%U), memory is its peak resident set (%M). Takes about four minutes; run it on an idle machine.
 # Usage: scripts/compile_times.sh [report-file]
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -27,9 +27,9 @@ flags=(-std=c++17 -Wall -Wextra -Wpedantic -Wshadow -Iinclude -isystem /usr/incl
 # measure <label> <opt> <source>: one compile, appended to the table.
 measure() {
   local label=$1 opt=$2 src=$3
-  /usr/bin/time -f "%e %M" -o "$work/time" "$cxx" "${flags[@]}" "$opt" -c "$src" -o "$work/out.o"
-  read -r secs kb <"$work/time"
-  printf '%-58s %-4s %7.2f s %7.0f MB\n' "$label" "$opt" "$secs" "$((kb / 1024))" | tee -a "$work/table"
+  /usr/bin/time -f "%e %U %M" -o "$work/time" "$cxx" "${flags[@]}" "$opt" -c "$src" -o "$work/out.o"
+  read -r secs user kb <"$work/time"
+  printf '%-58s %-4s %7.2f s %7.2f s %7.0f MB\n' "$label" "$opt" "$secs" "$user" "$((kb / 1024))" | tee -a "$work/table"
 }
 
 # Free function templates instantiated besides the class templates (header -> declarations).
@@ -55,17 +55,19 @@ template std::array<std::complex<double>, 4> polynomial_roots<4>(const std::arra
   echo "compiler: $($cxx --version | head -1)"
   echo "flags: ${flags[*]} -O2|-O0 -c"
   echo "machine: $(nproc) cores, $(awk '/MemTotal/ {printf "%.0f GiB", $2 / 1048576}' /proc/meminfo); load before: $(cut -d' ' -f1-3 /proc/loadavg)"
-  echo
-  printf '%-58s %-4s %9s %10s\n' "translation unit" "opt" "time" "peak RSS"
 } >"$work/head"
+printf '\n%-58s %-4s %9s %9s %10s\n' "translation unit" "opt" "wall" "CPU" "peak RSS" >"$work/columns"
 : >"$work/table"
 
-# The user program three times at -O2 (the target's case; the table keeps every run, so the spread
-# is visible: a compile on the other core of a 2-core VM slows this one by about a third), once at
-# -O0.
-for run in 1 2 3; do
+# The user program five times at -O2 (the target's case): the table keeps every run and the summary
+# their median, because the same compile varies by up to half on this VM from one minute to the
+# next, in CPU time as much as in wall time (the host, not the other core). Then once at -O0.
+for run in 1 2 3 4 5; do
   measure "examples/fly_all_controllers.cpp (user program, run $run)" -O2 examples/fly_all_controllers.cpp
 done
+median=$(grep '(user program, run' "$work/table" | awk '{print $(NF-5)}' | sort -n | sed -n 3p)
+peak=$(grep '(user program, run' "$work/table" | awk '{print $(NF-1)}' | sort -n | tail -1)
+echo "user program at -O2: median of 5 runs ${median} s wall, peak ${peak} MB (target <= 15 s, <= 1 GB)" >"$work/summary"
 measure "examples/fly_all_controllers.cpp (user program)" -O0 examples/fly_all_controllers.cpp
 
 for header in $(cd include/helicontrol && ls */*.hpp | sort); do
@@ -89,5 +91,5 @@ for header in $(cd include/helicontrol && ls */*.hpp | sort); do
 done
 
 mkdir -p "$(dirname "$report")"
-cat "$work/head" "$work/table" >"$report"
+cat "$work/head" "$work/summary" "$work/columns" "$work/table" >"$report"
 echo "compile_times: wrote $report"
