@@ -181,7 +181,7 @@ TEST(SchurCohn, UnitDiskShiftMapsRootsToOnePlusTLambda) {
   const std::array<double, 4> a = {216.0 / 5.0, 36.0, 108.0 / 7.0, 4.5};  // ρ = 4, ε = 1 gains
   const double T = 0.05;
   const auto lambdas = companion_roots<4>({a[0], a[1], a[2], a[3], 1.0});
-  const auto zs = companion_roots<4>(unit_disk_shift<4>(a, T));
+  const auto zs = companion_roots<4>(unit_disk_shift<4>({a[0], a[1], a[2], a[3], 1.0}, T));
   for (const auto& l : lambdas) {
     double best = 1e300;
     for (const auto& z : zs) best = std::min(best, std::abs(z - (1.0 + T * l)));

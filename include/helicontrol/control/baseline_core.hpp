@@ -66,7 +66,6 @@ struct BaselineStatus : ControllerStatus {
   static constexpr std::uint32_t kObserverHeld = 1u << 5;         ///< DOB refused its inputs
 };
 
-
 template <typename S> using Mat34 = Eigen::Matrix<S, 3, 4>;
 
 // Status bits: BaselineStatus above (the shared input-check bits and these).

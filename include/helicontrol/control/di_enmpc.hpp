@@ -59,7 +59,6 @@ struct DiEnmpcStatus : ControllerStatus {
   static constexpr std::uint32_t kObserverHeld = 1u << 5;         ///< EHGO refused its inputs
 };
 
-
 namespace di_enmpc_detail {
 template <typename S> SymmetricSaturationParams<S, 3> sym(const Vec3<S>& M) {
   SymmetricSaturationParams<S, 3> s;

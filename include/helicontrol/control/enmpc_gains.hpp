@@ -19,10 +19,11 @@
 //
 //       K_j = c_j ε^(j−ρ),   c = first row of (H[ρ:n, ρ:n])⁻¹ H[ρ:n, 0:ρ],
 //
-//   i.e. exactly the closed forms of method.md §5.1 (ρ = 2, r = 0: c = [10/3, 5/2]). The constants c
-//   are derived from H by an LU solve in double precision (core/small_lu.hpp), then scaled by ε^(j−ρ) in double and
-//   cast to S. Solving with Π itself would mix entries from ε to ε^(2n−1) (a ratio of 1e-10 for
-//   ε = 0.1, n = 6), which in float leaves no significant digit; the D-scaling removes that part
+//   i.e. exactly the closed forms of method.md §5.1 (ρ = 2, r = 0: c = [10/3, 5/2]). The
+//   constants c are derived from H by an LU solve in double precision (core/small_lu.hpp), then
+//   scaled by ε^(j−ρ) in double and cast to S. Solving with Π itself would mix entries from ε to
+//   ε^(2n−1) (a ratio of 1e-10 for ε = 0.1, n = 6), which in float leaves no significant digit; the
+//   D-scaling removes that part
 //   of the conditioning exactly and double keeps the remaining (Hilbert-like) conditioning of H
 //   harmless. This is configuration-time code, so the cost is irrelevant.
 //
@@ -161,12 +162,10 @@ ConfigError validate_sampled_error_dynamics(const Eigen::Matrix<S, Rho, 1>& K, S
   for (int i = 0; i < Rho; ++i) c.finite(field, K(i));
   if (!c.result().ok()) return c.result();
   const double t = static_cast<double>(T);
-  std::array<double, Rho> a;  // p(s) = s^ρ + Σ a_i s^i, a_i = K_i
-  for (int i = 0; i < Rho; ++i) a[static_cast<std::size_t>(i)] = static_cast<double>(K(i));
-  if (schur_stable<Rho>(unit_disk_shift<Rho>(a, t))) return ConfigError();
-  std::array<double, Rho + 1> p;
-  for (int i = 0; i < Rho; ++i) p[static_cast<std::size_t>(i)] = a[static_cast<std::size_t>(i)];
+  std::array<double, Rho + 1> p;  // p(s) = s^ρ + Σ K_i s^i, lowest power first
+  for (int i = 0; i < Rho; ++i) p[static_cast<std::size_t>(i)] = static_cast<double>(K(i));
   p[Rho] = 1.0;
+  if (schur_stable<Rho>(unit_disk_shift<Rho>(p, t))) return ConfigError();
   const auto roots = polynomial_roots<Rho>(p);
   std::complex<double> lambda = roots[0];
   for (const auto& r : roots) {

@@ -185,11 +185,12 @@ Expected<DiTimeConstants<S>> di_time_constants(const Vec3<S>& E_diag, const Mat3
     }
   if (!c.result().ok()) return c.result();
 
+  double e_inv_sqrt[3];  // E^(−1/2), one square root per column
+  for (int j = 0; j < 3; ++j) e_inv_sqrt[j] = 1.0 / std::sqrt(static_cast<double>(E_diag(j)));
   std::array<std::array<double, 3>, 3> B;  // A_u E^(−1/2), row-major
   for (int i = 0; i < 3; ++i)
     for (int j = 0; j < 3; ++j)
-      B[static_cast<std::size_t>(i)][static_cast<std::size_t>(j)] =
-          static_cast<double>(A_u(i, j)) / std::sqrt(static_cast<double>(E_diag(j)));
+      B[static_cast<std::size_t>(i)][static_cast<std::size_t>(j)] = static_cast<double>(A_u(i, j)) * e_inv_sqrt[j];
   const std::array<double, 3> sv = singular_values_3x3(B);  // descending
   const double sv_floor = 8.0 * std::numeric_limits<double>::epsilon() * sv[0];
   DiTimeConstants<S> out;

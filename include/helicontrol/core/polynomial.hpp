@@ -1,5 +1,5 @@
-// Stability tests and roots of small real polynomials, for the configuration-time checks of the
-// gains and observers (docs/method.md §5.1; docs/gains_and_time_scales.md, "Sampled stability").
+// Stability tests and roots of small real polynomials, for the configuration-time check of the
+// sampled ENMPC error dynamics (method.md §5.1; docs/safety.md, the "sampled" rules).
 //
 // A polynomial of degree N is stored lowest power first: p(x) = c[0] + c[1] x + … + c[N] x^N,
 // c[N] ≠ 0, in a std::array<double, N + 1>. Everything here is double precision, allocation
@@ -7,7 +7,7 @@
 //
 //  - schur_stable(c): every root strictly inside the unit circle, by the Schur–Cohn recursion
 //    (exact in the sense that it takes a fixed, finite number of steps, no iteration);
-//  - unit_disk_shift(a, T): the coefficients of q(z) = T^N p((z − 1)/T), whose roots are
+//  - unit_disk_shift(c, T): the coefficients of q(z) = T^N p((z − 1)/T), whose roots are
 //    z = 1 + T λ for the roots λ of p; so "|1 + T λ| < 1 for every root" is schur_stable of q;
 //  - polynomial_roots(c): all complex roots by the Durand–Kerner (Weierstrass) iteration, used
 //    to name the offending root in a refusal message, never for the decision itself.
@@ -49,13 +49,12 @@ template <int N> bool schur_stable(const std::array<double, N + 1>& c) noexcept 
   return std::isfinite(a[0]) && a[0] != 0.0;
 }
 
-/// For the monic p(s) = s^N + Σ_(i<N) a[i] s^i, the coefficients (lowest first) of
-/// q(z) = T^N p((z − 1)/T) = Σ_i a_i T^(N−i) (z − 1)^i (a_N = 1): its roots are z = 1 + T λ.
-template <int N> std::array<double, N + 1> unit_disk_shift(const std::array<double, N>& a, double T) noexcept {
+/// For p(s) = Σ c[i] s^i (degree N), the coefficients (lowest first) of
+/// q(z) = T^N p((z − 1)/T) = Σ_i c_i T^(N−i) (z − 1)^i: its roots are z = 1 + T λ.
+template <int N> std::array<double, N + 1> unit_disk_shift(const std::array<double, N + 1>& c, double T) noexcept {
   std::array<double, N + 1> q{};
   for (int i = 0; i <= N; ++i) {
-    const double ai = i == N ? 1.0 : a[static_cast<std::size_t>(i)];
-    double w = ai;  // a_i T^(N−i)
+    double w = c[static_cast<std::size_t>(i)];  // c_i T^(N−i)
     for (int k = i; k < N; ++k) w *= T;
     // (z − 1)^i = Σ_j C(i, j) z^j (−1)^(i−j)
     double binom = 1.0;  // C(i, j), from j = 0
@@ -130,13 +129,16 @@ template <int N> std::array<std::complex<double>, N> polynomial_roots(const std:
       if (den.re == 0.0 && den.im == 0.0) den.re = 1e-300;
       const Cx step = eval(z[static_cast<std::size_t>(k)]) / den;
       z[static_cast<std::size_t>(k)] = z[static_cast<std::size_t>(k)] - step;
-      if (polynomial_detail::magnitude(step) > 1e-14 * (1.0 + polynomial_detail::magnitude(z[static_cast<std::size_t>(k)])))
-        moved = true;
+      const double size = 1.0 + polynomial_detail::magnitude(z[static_cast<std::size_t>(k)]);
+      if (polynomial_detail::magnitude(step) > 1e-14 * size) moved = true;
     }
     if (!moved) break;
   }
   std::array<std::complex<double>, N> out;
-  for (int k = 0; k < N; ++k) out[static_cast<std::size_t>(k)] = {z[static_cast<std::size_t>(k)].re, z[static_cast<std::size_t>(k)].im};
+  for (int k = 0; k < N; ++k) {
+    const Cx& r = z[static_cast<std::size_t>(k)];
+    out[static_cast<std::size_t>(k)] = {r.re, r.im};
+  }
   return out;
 }
 
