@@ -9,7 +9,7 @@ build=${1:-build-san}
 bash scripts/install_deps.sh
 # -O1: the sanitizers' usual optimisation level (at -O0 the Eigen-heavy tests would run many times
 # slower). No debug information by default: a report still names every function of its stack, and
-# line tables (-g1) cost a third of this stage's compile time, the longest stage of .ci/run. For line
+# line tables (-g1) lengthen the compile of this stage, the longest of .ci/run. For line
 # numbers when reproducing a report: SANITIZE_DEBUG_FLAGS=-g1 bash scripts/sanitize.sh.
 debug_flags=${SANITIZE_DEBUG_FLAGS:-}
 cmake -S . -B "$build" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 $debug_flags -DNDEBUG" \

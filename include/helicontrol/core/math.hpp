@@ -18,7 +18,7 @@ template <typename S> S wrap_angle(S a) {
 }
 
 /// a × b, the same three products and differences as Eigen's MatrixBase::cross (so the same bits),
-/// without Eigen/Geometry, whose parsing costs every translation unit half a second.
+/// without Eigen/Geometry, which every translation unit including the model would otherwise parse.
 template <typename S> Vec3<S> cross(const Vec3<S>& a, const Vec3<S>& b) {
   return Vec3<S>(a(1) * b(2) - a(2) * b(1), a(2) * b(0) - a(0) * b(2), a(0) * b(1) - a(1) * b(0));
 }

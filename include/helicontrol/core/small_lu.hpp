@@ -2,9 +2,9 @@
 // model's Newton steps, the baselines' decoupling and compensation, and the ENMPC gain
 // constants (docs/method.md §2.1, §5.1, §6).
 //
-// Why not Eigen's PartialPivLU: each instantiation of it costs about a second of compile time
-// (blocked LU, permutation matrices, triangular solvers), and a program flying all three
-// controllers instantiates five sizes. These loops compile in milliseconds.
+// Why not Eigen's PartialPivLU: each instantiation of it brings the blocked LU, permutation
+// matrices and triangular solvers into the compile, and a program flying all three controllers
+// instantiates five sizes (docs/performance.md, "Compile time").
 //
 // The arithmetic is Eigen 3.4's for fixed sizes, operation for operation, so every result is
 // bit for bit the one PartialPivLU(A).solve(b) gives (tests/model/test_small_numerics.cpp checks
