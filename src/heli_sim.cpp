@@ -11,6 +11,8 @@
 //   heli-sim campaign --file FILE --out DIR [--threads N] [--shard i/n] [--runs N]
 //   heli-sim merge --out DIR PART.json...                 (merges the shards of one campaign)
 //   heli-sim roa --out DIR [--threads N] [--no-plots] [--add CONTROLLER/PRESET]...
+//   heli-sim margins --out DIR [--scenario FILE] [--set CONTROLLER/PRESET]... [--seeds N...]
+//                    [--latency-ticks N|matched] [--sweeps LIST] [--threads N] [--no-plots]
 //
 // Exit codes: 0 success, 1 the run diverged (run; its files are written), 2 bad input or a file
 // error: an input that cannot be read, an output directory that cannot be created or written, a
@@ -30,6 +32,7 @@
 
 #include "tool/campaigns.hpp"
 #include "tool/files.hpp"
+#include "tool/margins.hpp"
 #include "tool/plan_report.hpp"
 
 namespace {
@@ -457,19 +460,74 @@ bool roa_plots(const fs::path& dir, const nlohmann::json& grids, std::string* er
   return true;
 }
 
+/// parse_set_ids with the option named in the message.
+bool parse_sets(const std::vector<std::string>& ids, const char* option, std::vector<ControllerSet>* sets,
+                std::string* error) {
+  if (parse_set_ids(ids, sets, error)) return true;
+  *error = std::string(option) + ": " + *error;
+  return false;
+}
+
+int cmd_margins(const std::string& scenario_path, const std::string& out, const std::vector<std::string>& set_ids,
+                const std::vector<long long>& seeds, const std::string& latency, const std::string& sweeps,
+                int threads, bool plots) {
+  ScenarioFile f;
+  std::string error;
+  if (!load_or_builtin(scenario_path, "paper-benchmark", &f, &error)) return fail(error);
+  if (!seeds.empty()) {
+    f.scenario.seeds.clear();
+    for (long long s : seeds) {
+      if (s < 0) return fail("--seeds: " + std::to_string(s) + " is negative");
+      f.scenario.seeds.push_back(static_cast<std::uint64_t>(s));
+    }
+  }
+  MarginOptions o;
+  o.threads = threads;
+  if (set_ids.empty()) o.sets = margin_default_sets();
+  else if (!parse_sets(set_ids, "--set", &o.sets, &error)) return fail(error);
+  if (latency == "matched") {
+    o.compensation.mode = MarginCompensation::Mode::kMatched;
+  } else if (!latency.empty()) {
+    char* end = nullptr;
+    const long v = std::strtol(latency.c_str(), &end, 10);
+    if (end == latency.c_str() || *end != '\0' || v < 0 || v > kMaxLatencyTicks)
+      return fail("--latency-ticks: \"" + latency + "\" is not a delay of 0-8 ticks or \"matched\"");
+    o.compensation.mode = v > 0 ? MarginCompensation::Mode::kFixed : MarginCompensation::Mode::kNone;
+    o.compensation.latency_ticks = static_cast<int>(v);
+  }
+  o.sweeps = MarginSweeps{false, false, false, false};
+  std::size_t start = 0;
+  while (start <= sweeps.size()) {
+    const std::size_t comma = std::min(sweeps.find(',', start), sweeps.size());
+    const std::string w = sweeps.substr(start, comma - start);
+    if (w == "delay") o.sweeps.delay = true;
+    else if (w == "rate") o.sweeps.rate = true;
+    else if (w == "effectiveness") o.sweeps.effectiveness = true;
+    else if (w == "estimate") o.sweeps.estimate = true;
+    else return fail("--sweeps: \"" + w + "\" is not delay, rate, effectiveness or estimate");
+    start = comma + 1;
+  }
+  if (!prepare_output_directory(out, &error)) return fail(error);  // before the flights
+  nlohmann::json record;
+  if (!run_margins(f, o, &record, &error)) return fail(error);
+  const std::string md = margins_markdown(record);
+  const fs::path dir(out);
+  if (!write_json(dir / "margins.json", record, &error)) return fail(error);
+  if (!write_file(dir / "margins.md", md, &error)) return fail(error);
+  std::string text = md + "wrote " + out + "/margins.json, margins.md";
+  if (plots) {
+    fs::path script;
+    if (!margins_plot_files(dir, record, &script, &error)) return fail(error);
+    if (run_gnuplot(script)) text += ", margins_*.png";
+  }
+  return print_output(text + "\n");
+}
+
 int cmd_roa(const std::string& out, int threads, bool plots, const std::vector<std::string>& extra) {
   std::vector<ControllerSet> sets = default_controller_sets();
-  // --add NAME/PRESET: further gain sets (the robustness presets) beside the default ones.
-  for (const std::string& id : extra) {
-    const std::size_t slash = id.find('/');
-    ControllerSet c{ControllerKind::kDiEnmpc, "", {}};
-    if (slash == std::string::npos || !controller_from_name(id.substr(0, slash), &c.kind) ||
-        !preset_parameters(c.kind, id.substr(slash + 1), &c.params))
-      return fail("--add: \"" + id + "\" is not CONTROLLER/PRESET of a known preset");
-    c.preset = id.substr(slash + 1);
-    sets.push_back(c);
-  }
   std::string error;
+  // --add NAME/PRESET: further gain sets (the robustness presets) beside the default ones.
+  if (!parse_sets(extra, "--add", &sets, &error)) return fail(error);
   if (!prepare_output_directory(out, &error)) return fail(error);  // before the sweeps
   const nlohmann::json grids = run_roa(sets, threads);
   std::string md = "| grid | cells |";
@@ -581,6 +639,20 @@ int main(int argc, char** argv) {
   std::vector<std::string> roa_extra;
   roa->add_option("--add", roa_extra, "further gain sets CONTROLLER/PRESET, e.g. di-enmpc/refined");
 
+  std::string margins_out = "out/margins", margins_latency, margins_sweeps = "delay,rate,effectiveness,estimate";
+  std::vector<std::string> margin_sets;
+  std::vector<long long> margin_seeds;
+  CLI::App* margins = app.add_subcommand("margins", "measured margins: delay, servo rate limit, effectiveness (docs/robustness.md)");
+  margins->add_option("--scenario", scenario, "scenario file (default: the built-in paper benchmark)");
+  margins->add_option("--out", margins_out, "output directory: margins.json, margins.md, margins_*.png")->required();
+  margins->add_option("--set", margin_sets, "gain sets CONTROLLER/PRESET (default: every preset of every controller)");
+  margins->add_option("--seeds", margin_seeds, "seeds (default: the scenario's)");
+  margins->add_option("--latency-ticks", margins_latency,
+                      "what the controllers are told: N ticks (0-8), or matched (each point's delay); default: their own");
+  margins->add_option("--sweeps", margins_sweeps, "comma-separated: delay, rate, effectiveness, estimate (default: all)");
+  margins->add_option("--threads", threads, "worker threads")->check(CLI::Range(1, 64));
+  margins->add_flag("--no-plots", no_plots, "skip the PNG plots");
+
   bool markdown = false;
   CLI::App* knobs_cmd = app.add_subcommand("knobs", "print every controller's knobs: ranges and what they set");
   knobs_cmd->add_flag("--markdown", markdown, "as the Markdown table of docs/results.md");
@@ -598,6 +670,9 @@ int main(int argc, char** argv) {
     if (*campaign) return cmd_campaign(campaign_file, campaign_out, threads, shard, campaign_runs, latency);
     if (*merge) return cmd_merge(parts, merge_out);
     if (*roa) return cmd_roa(roa_out, threads, !no_plots, roa_extra);
+    if (*margins)
+      return cmd_margins(scenario, margins_out, margin_sets, margin_seeds, margins_latency, margins_sweeps, threads,
+                         !no_plots);
     if (*scen) return cmd_scenario(name);
     if (*knobs_cmd) return cmd_knobs(markdown);
     if (*run) return cmd_run(scenario, controller, preset, gains, seed, latency, out);

@@ -31,6 +31,23 @@ struct ControllerSet {
   std::string id() const { return std::string(controller_name(kind)) + "/" + preset; }
 };
 
+/// Gain sets named "CONTROLLER/PRESET" (as the command line names them), appended to *sets; false
+/// with the name that is not one in *error.
+inline bool parse_set_ids(const std::vector<std::string>& ids, std::vector<ControllerSet>* sets, std::string* error) {
+  for (const std::string& id : ids) {
+    const std::size_t slash = id.find('/');
+    ControllerSet c{ControllerKind::kDiEnmpc, "", {}};
+    if (slash == std::string::npos || !controller_from_name(id.substr(0, slash), &c.kind) ||
+        !preset_parameters(c.kind, id.substr(slash + 1), &c.params)) {
+      *error = "\"" + id + "\" is not CONTROLLER/PRESET of a known preset";
+      return false;
+    }
+    c.preset = id.substr(slash + 1);
+    sets->push_back(c);
+  }
+  return true;
+}
+
 /// Every flying gain set: DI-ENMPC paper-fixed and tuned, both baselines paper and tuned.
 inline std::vector<ControllerSet> default_controller_sets() {
   std::vector<ControllerSet> v;

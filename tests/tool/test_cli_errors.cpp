@@ -180,6 +180,21 @@ TEST_F(CliErrors, RoaChecksItsOutBeforeTheSweeps) {
   expect_refused(sim("roa --threads 1 --no-plots --out " + q(file_ / "sub")), 2, file_ / "sub");
 }
 
+TEST_F(CliErrors, MarginsChecksItsOptionsAndItsOutBeforeFlying) {
+  const std::string base = "margins --no-plots --threads 1 --seeds 1 --set enmpc/paper --scenario " + q(tiny_scenario());
+  expect_refused(sim(base + " --out " + q(file_ / "sub")), 2, file_ / "sub");
+  const auto refused = [&](const std::string& args, const std::string& named) {
+    const Outcome o = sim(base + " --out " + q(dir_ / "m") + " " + args);
+    EXPECT_EQ(o.exit_code, 2) << args << ": " << o.err;
+    EXPECT_NE(o.err.find(named), std::string::npos) << args << ": " << o.err;
+  };
+  refused("--latency-ticks 9", "--latency-ticks: \"9\"");
+  refused("--latency-ticks soon", "--latency-ticks: \"soon\"");
+  refused("--sweeps delay,gain", "--sweeps: \"gain\"");
+  refused("--set enmpc/fast", "--set: \"enmpc/fast\"");
+  EXPECT_FALSE(fs::exists(dir_ / "m"));  // refused before the output directory was made
+}
+
 TEST_F(CliErrors, ReplayNamesAMissingInputAndAFailedWrite) {
   // heli-replay's own contract: 1 for bad input and file errors (2 is an invalid final state).
   const fs::path missing = dir_ / "missing.csv";
