@@ -48,18 +48,30 @@ inline ControllerKind controller_kind(const std::string& name) {
   throw std::invalid_argument("unknown controller '" + name + "' (di-enmpc, enmpc, dob-csmc)");
 }
 
-/// The presets that are timed: DI-ENMPC paper-fixed, the baselines' paper gains.
-template <typename S> std::unique_ptr<Controller<S>> make_controller(ControllerKind k) {
+/// The presets that are timed: DI-ENMPC paper-fixed, the baselines' paper gains. With
+/// `latency_ticks` > 0 the same presets with latency compensation (control/latency.hpp) over that
+/// many ticks and the servo lag model of the plant's 0.05 s lags, as docs/latency.md flies them.
+template <typename S> std::unique_ptr<Controller<S>> make_controller(ControllerKind k, int latency_ticks = 0) {
+  const Vec4<S> servo_tau = Vec4<S>::Constant(latency_ticks > 0 ? S(0.05) : S(0));
   switch (k) {
-    case ControllerKind::kDiEnmpc:
-      return std::make_unique<DiEnmpcController<S>>(
-          DiEnmpcController<S>::create(DiEnmpcParameters<S>::paper_fixed()).value_or_throw());
-    case ControllerKind::kEnmpc:
-      return std::make_unique<EnmpcDobController<S>>(
-          EnmpcDobController<S>::create(EnmpcDobParameters<S>::paper()).value_or_throw());
-    case ControllerKind::kDobCsmc:
-      return std::make_unique<DobCsmcController<S>>(
-          DobCsmcController<S>::create(DobCsmcParameters<S>::paper()).value_or_throw());
+    case ControllerKind::kDiEnmpc: {
+      DiEnmpcParameters<S> p = DiEnmpcParameters<S>::paper_fixed();
+      p.latency_ticks = latency_ticks;
+      p.latency_servo_tau = servo_tau;
+      return std::make_unique<DiEnmpcController<S>>(DiEnmpcController<S>::create(p).value_or_throw());
+    }
+    case ControllerKind::kEnmpc: {
+      EnmpcDobParameters<S> p = EnmpcDobParameters<S>::paper();
+      p.latency_ticks = latency_ticks;
+      p.latency_servo_tau = servo_tau;
+      return std::make_unique<EnmpcDobController<S>>(EnmpcDobController<S>::create(p).value_or_throw());
+    }
+    case ControllerKind::kDobCsmc: {
+      DobCsmcParameters<S> p = DobCsmcParameters<S>::paper();
+      p.latency_ticks = latency_ticks;
+      p.latency_servo_tau = servo_tau;
+      return std::make_unique<DobCsmcController<S>>(DobCsmcController<S>::create(p).value_or_throw());
+    }
   }
   throw std::invalid_argument("controller kind");
 }

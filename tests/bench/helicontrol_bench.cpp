@@ -1,6 +1,8 @@
 // Timing benchmarks of issue 6 (docs/performance.md), all in one run so that the ratios compare
 // like with like:
 //   DiEnmpc/Step/<scalar>, Enmpc/Step/<scalar>, DobCsmc/Step/<scalar>   one full control tick
+//   <controller>/StepCompensated3/<scalar>                               the same with 3 ticks of latency
+//                                                                        compensation (docs/latency.md)
 //   Model/<call>/double                                                  F_T, F_R, with and without Jacobians
 //   Plant/Rk4Step/double                                                 one RK4 step of the truth plant
 //                                                                        (generic rk4_step on Plant::derivative)
@@ -56,9 +58,9 @@ template <> const std::vector<RingSample<float>>& ring<float>(ControllerKind k) 
   return rings().f[static_cast<int>(k)];
 }
 
-template <typename S> void step_benchmark(benchmark::State& state, ControllerKind kind) {
+template <typename S> void step_benchmark(benchmark::State& state, ControllerKind kind, int latency_ticks) {
   const std::vector<RingSample<S>>& samples = ring<S>(kind);
-  std::unique_ptr<Controller<S>> owned = make_controller<S>(kind);
+  std::unique_ptr<Controller<S>> owned = make_controller<S>(kind, latency_ticks);
   Controller<S>* controller = owned.get();
   benchmark::DoNotOptimize(controller);  // the pointer is opaque: no devirtualisation, no inlining
   const std::uint32_t rejected = rejected_bit(kind);
@@ -251,6 +253,14 @@ class SummaryReporter : public benchmark::ConsoleReporter {
         out << line;
       }
     }
+    for (const char* c : {"DiEnmpc", "Enmpc", "DobCsmc"}) {
+      const double plain = get(std::string(c) + "/Step/double"), comp = get(std::string(c) + "/StepCompensated3/double");
+      if (plain > 0 && comp > 0) {
+        std::snprintf(line, sizeof line, "cost of 3-tick latency compensation, %s/double: +%.1f ns (x%.2f)\n", c,
+                      comp - plain, comp / plain);
+        out << line;
+      }
+    }
     const double di = get("DiEnmpc/Step/double"), en = get("Enmpc/Step/double");
     if (di > 0) {
       std::snprintf(line, sizeof line, "target DiEnmpc/Step/double <= 100 ns (cpu): %.1f ns, %s\n", di,
@@ -291,8 +301,13 @@ void register_all() {
   const ControllerKind kinds[3] = {ControllerKind::kDiEnmpc, ControllerKind::kEnmpc, ControllerKind::kDobCsmc};
   for (ControllerKind k : kinds) {
     const std::string base = std::string(bench_name(k)) + "/Step/";
-    benchmark::RegisterBenchmark((base + "double").c_str(), step_benchmark<double>, k)->Unit(benchmark::kNanosecond);
-    benchmark::RegisterBenchmark((base + "float").c_str(), step_benchmark<float>, k)->Unit(benchmark::kNanosecond);
+    benchmark::RegisterBenchmark((base + "double").c_str(), step_benchmark<double>, k, 0)->Unit(benchmark::kNanosecond);
+    benchmark::RegisterBenchmark((base + "float").c_str(), step_benchmark<float>, k, 0)->Unit(benchmark::kNanosecond);
+    // Latency compensation over 3 ticks (the 12 ms example of docs/latency.md): three RK4 steps
+    // of the controller's model per tick on top of the step above.
+    const std::string comp = std::string(bench_name(k)) + "/StepCompensated3/";
+    benchmark::RegisterBenchmark((comp + "double").c_str(), step_benchmark<double>, k, 3)->Unit(benchmark::kNanosecond);
+    benchmark::RegisterBenchmark((comp + "float").c_str(), step_benchmark<float>, k, 3)->Unit(benchmark::kNanosecond);
   }
   benchmark::RegisterBenchmark("Model/TranslationalDynamics/double", translational_benchmark<false>)
       ->Unit(benchmark::kNanosecond);
