@@ -20,7 +20,8 @@ for mode in none matched; do
   [ "$mode" = matched ] && args=(--latency-ticks matched --sweeps delay)
   "$build/src/heli-sim" margins --out "out/margins/$mode" "${args[@]}"
   cp "out/margins/$mode/margins.json" "docs/robustness/margins_$mode.json"
-  cp "out/margins/$mode/margins.md" "docs/robustness/margins_$mode.md"
+  { echo "Recorded by \`scripts/margins.sh\` at $(git rev-parse --short HEAD 2>/dev/null || echo unknown)."; echo
+    cat "out/margins/$mode/margins.md"; } > "docs/robustness/margins_$mode.md"
   for png in out/margins/$mode/margins_*.png; do cp "$png" "docs/robustness/$(basename "$png" .png)_$mode.png"; done
 done
 # Replace the block between <!-- NAME:begin --> and <!-- NAME:end --> with docs/robustness/NAME.md.

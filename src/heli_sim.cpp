@@ -93,6 +93,7 @@ nlohmann::json summary_json(const std::string& controller, const std::string& ga
           {"command_rate_rms", {m.command_rate_rms[0], m.command_rate_rms[1], m.command_rate_rms[2], m.command_rate_rms[3]}},
           {"peak_tilt_rad", m.peak_tilt_rad},
           {"time_on_limit_s", r.time_on_limit_s},
+          {"time_on_rate_limit_s", r.time_on_rate_limit_s},
           {"diverged", m.diverged},
           {"divergence_time_s", m.divergence_time_s},
           {"ticks", m.ticks}};

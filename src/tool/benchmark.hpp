@@ -52,6 +52,14 @@ inline double time_on_limit(const std::vector<LogRow<double>>& rows, const Input
   return static_cast<double>(n) * T;
 }
 
+/// Time (s) during which some actuator of the plant sits on its rate limit (the log's
+/// rate_limited column, docs/simulation.md; 0 without servo rate limits).
+inline double time_on_rate_limit(const std::vector<LogRow<double>>& rows, double T) {
+  std::int64_t n = 0;
+  for (const LogRow<double>& r : rows) n += r.rate_limited != 0;
+  return static_cast<double>(n) * T;
+}
+
 /// One seed's outcome.
 struct SeedResult {
   std::uint64_t seed = 0;
@@ -59,6 +67,7 @@ struct SeedResult {
   std::string error;           ///< why not
   FlightMetrics<double> m;
   double time_on_limit_s = 0;  ///< time_on_limit
+  double time_on_rate_limit_s = 0;  ///< time_on_rate_limit
   double ticks_fraction = 0;   ///< ticks run / ticks planned
 };
 
@@ -88,6 +97,7 @@ inline std::vector<SeedResult> fly_set(const Scenario<double>& scenario, const C
     r.ok = true;
     r.m = run->metrics;
     r.time_on_limit_s = time_on_limit(log->rows(), box, scenario.control_period);
+    r.time_on_rate_limit_s = time_on_rate_limit(log->rows(), scenario.control_period);
     r.ticks_fraction = static_cast<double>(run->run.ticks_run) / static_cast<double>(scenario.ticks());
   });
   return out;

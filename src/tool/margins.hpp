@@ -158,14 +158,6 @@ struct MarginFlight {
   int told = 0;
 };
 
-/// Time (s) during which some actuator of the plant sits on its rate limit (the log's
-/// rate_limited column, docs/simulation.md).
-inline double time_on_rate_limit(const std::vector<LogRow<double>>& rows, double T) {
-  std::int64_t n = 0;
-  for (const LogRow<double>& r : rows) n += r.rate_limited != 0;
-  return static_cast<double>(n) * T;
-}
-
 inline MarginFlight fly_margin(const MarginPoint& p, const ControllerParameters& params, std::uint64_t seed,
                                double final_tolerance_m, FlightLog<double>* log) {
   MarginFlight f;

@@ -140,3 +140,29 @@ TEST(LatencyCompensation, EveryPresetThatFliesTableIFliesOneToThreeTicksLateWhen
 }
 
 }  // namespace
+
+namespace {
+
+using namespace helicontrol;
+using namespace helicontrol::tool;
+
+// time_on_rate_limit_s (summary.json of heli-sim run, margins.json) counts the log's rate_limited
+// ticks: none without servo rate limits; with the class's servo slowed to a tenth, the 2 m jump
+// of the Table I flight at 42 s drives the cyclic servos to their rate for at least a tick.
+TEST(Margins, TimeOnTheRateLimitComesFromTheLog) {
+  Scenario<double> s = Scenario<double>::paper_benchmark();
+  s.duration_s = 45;
+  s.seeds = {1};
+  ControllerSet set{ControllerKind::kEnmpc, "paper", {}};
+  ASSERT_TRUE(preset_parameters(set.kind, set.preset, &set.params));
+  EXPECT_EQ(fly_set(s, set.params, 1)[0].time_on_rate_limit_s, 0.0);
+  s.actuator_rate_limit = 0.1 * PlantParameters<double>::servo_class_defaults().actuator_rate_limit;
+  FlightLog<double> log(s.ticks());
+  const SeedResult r = fly_set(s, set.params, 1, &log, 0)[0];
+  std::int64_t ticks = 0;
+  for (const LogRow<double>& row : log.rows()) ticks += row.rate_limited != 0;
+  EXPECT_GT(ticks, 0);
+  EXPECT_DOUBLE_EQ(r.time_on_rate_limit_s, static_cast<double>(ticks) * s.control_period);
+}
+
+}  // namespace
