@@ -208,10 +208,10 @@ inline std::vector<ControllerEntry> build_table() {
       Di::field("eps2_xy", "s", 0.005, 1.0, HELICONTROL_KNOB_AT(eps2_xy)),
       Di::field("eps3", "s", 0.002, 0.5, HELICONTROL_KNOB_AT(eps3)),
       Di::field("eps4", "s", 0.001, 0.5, HELICONTROL_KNOB_AT(observer.eps4)),
-      // Named for φ_d and θ_d, but it writes elements 0 and 1 of alpha_t, T_m's and φ_d's, and
-      // reads element 1. A known open bug that a later change fixes; kept here, and the knob table
-      // says what it really sets, so that the presets and the tuning stay as they are until then.
-      Di::elements("alpha_t_xy", "", 0.01, 1.0, HELICONTROL_KNOB_AT(alpha_t), {0, 1}, "T_m, φ_d"),
+      // u_t = (T_m, φ_d, θ_d): alpha_t_xy filters the attitude references, alpha_thrust the thrust
+      // command (docs/protocol.md, "The reading of α_t").
+      Di::elements("alpha_t_xy", "", 0.01, 1.0, HELICONTROL_KNOB_AT(alpha_t), {1, 2}, "φ_d, θ_d"),
+      Di::elements("alpha_thrust", "", 0.005, 1.0, HELICONTROL_KNOB_AT(alpha_t), {0}, "T_m"),
       Di::vector("alpha_r", "", 0.005, 1.0, HELICONTROL_KNOB_AT(alpha_r)),
       // Refinements (off in paper, paper-fixed, tuned): docs/di_enmpc.md, "Refinements".
       Di::field("K_beta_model", "N m/rad", 0.01, 2.0, HELICONTROL_KNOB_AT(model.K_beta), true),
@@ -239,6 +239,10 @@ inline std::vector<ControllerEntry> build_table() {
       En::field("H_r", "s", 0.02, 2.0, HELICONTROL_KNOB_AT(H_r)),
       En::field("L_p", "1/s", 0.1, 100.0, HELICONTROL_KNOB_AT(dob.L_p)),
       En::field("L_eta", "1/s", 0.5, 400.0, HELICONTROL_KNOB_AT(dob.L_eta)),
+      // The command low-pass every controller has (docs/baselines.md, "Command low-pass"; off, 1,
+      // in the paper preset): T_m, and T_t, a1s, b1s, as DI-ENMPC's alpha_thrust and alpha_r.
+      En::elements("alpha_thrust", "", 0.005, 1.0, HELICONTROL_KNOB_AT(command_alpha), {0}, "T_m"),
+      En::elements("alpha_r", "", 0.005, 1.0, HELICONTROL_KNOB_AT(command_alpha), {1, 2, 3}, "T_t, a1s, b1s"),
   };
   t[1].tuning_start = t[1].robust_start = {"paper", "paper", "EnmpcDobParameters<S>::paper()"};
   complete<en, EnmpcDobController<double>>(&t[1]);
@@ -259,6 +263,8 @@ inline std::vector<ControllerEntry> build_table() {
       Dob::field("c2_psi", "", 0.01, 50.0, HELICONTROL_KNOB_AT(c2_psi)),
       Dob::field("L_p", "1/s", 0.1, 100.0, HELICONTROL_KNOB_AT(dob.L_p)),
       Dob::field("L_eta", "1/s", 0.5, 400.0, HELICONTROL_KNOB_AT(dob.L_eta)),
+      Dob::elements("alpha_thrust", "", 0.005, 1.0, HELICONTROL_KNOB_AT(command_alpha), {0}, "T_m"),
+      Dob::elements("alpha_r", "", 0.005, 1.0, HELICONTROL_KNOB_AT(command_alpha), {1, 2, 3}, "T_t, a1s, b1s"),
   };
   t[2].tuning_start = t[2].robust_start = {"paper", "paper", "DobCsmcParameters<S>::paper()"};
   complete<dob, DobCsmcController<double>>(&t[2]);

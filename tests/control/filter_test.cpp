@@ -195,7 +195,7 @@ TEST(LowPass, StepResponseEqualsClosedForm) {
 
 TEST(LowPass, PerElementAlphaAndEq36) {
   LowPassParams<double, 3> p;
-  p.alpha = Eigen::Vector3d(0.15, 0.15, 0.95);  // alpha_t (method.md §5.6)
+  p.alpha = Eigen::Vector3d(0.15, 0.15, 0.95);  // the paper's printed alpha_t, in its print order (method.md §5.6)
   const Eigen::Vector3d C0(10.79, 0.0, 0.0);
   auto f = LowPass<double, 3>::create(p, C0).value_or_throw();
   EXPECT_EQ(f.value(), C0);

@@ -810,5 +810,56 @@ TEST(DobCsmcBaselineParameters, BadFieldsAreRefusedByName) {
   EXPECT_TRUE(DobCsmcController<double>::create(p).ok());
 }
 
+
+// ---- the command low-pass (docs/baselines.md, "Command low-pass") ---------------------------------
+
+// With α < 1 the applied command follows C_k = C_{k-1} + α ⊙ (u_s,k − C_{k-1}), computed here from
+// the controller's own saturated command and its previous applied one; with α = 1 (the paper
+// presets) the applied command is the saturated one, bit for bit. The box holds because C is a
+// convex combination of boxed commands.
+template <typename C, typename P> void expect_command_low_pass(P p) {
+  Measurement<double> y;
+  y.position << 0.4, -0.3, -3.2;
+  const Vec4<double> alpha(0.5, 0.2, 0.1, 0.3);
+  p.command_alpha = alpha;
+  C filtered = C::create(p).value_or_throw();
+  p.command_alpha = Vec4<double>::Ones();
+  C plain = C::create(p).value_or_throw();
+  filtered.reset(y);
+  plain.reset(y);
+  ControlCommand<double> out, prev;
+  plain.step(y, kHold, &out);
+  EXPECT_EQ(out.applied, out.saturated);
+  filtered.step(y, kHold, &prev);
+  double lag = 0;  // the filter must have had something to filter
+  for (int k = 0; k < 50; ++k) {
+    y.velocity(0) = 0.01 * k;  // a changing measurement, so that the saturated command moves
+    filtered.step(y, kHold, &out);
+    for (int i = 0; i < 4; ++i)
+      EXPECT_DOUBLE_EQ(out.applied(i), prev.applied(i) + alpha(i) * (out.saturated(i) - prev.applied(i))) << i;
+    lag = std::max(lag, (out.applied - out.saturated).cwiseAbs().maxCoeff());
+    prev = out;
+  }
+  EXPECT_GT(lag, 1e-6);
+}
+
+TEST(BaselineCommandLowPass, TheAppliedCommandIsTheFirstOrderFilterOfTheSaturatedOne) {
+  expect_command_low_pass<EnmpcDobController<double>>(EnmpcDobParameters<double>::paper());
+  expect_command_low_pass<DobCsmcController<double>>(DobCsmcParameters<double>::paper());
+}
+
+TEST(BaselineCommandLowPass, AnAlphaOutsideZeroToOneIsRefusedWithItsField) {
+  EnmpcDobParameters<double> p = EnmpcDobParameters<double>::paper();
+  p.command_alpha(2) = 0.0;
+  const auto e = EnmpcDobController<double>::create(p);
+  ASSERT_FALSE(e.ok());
+  EXPECT_EQ(std::string(e.error().message()).rfind("enmpc.command_alpha[2] = 0: must lie in (0, 1]", 0), 0u) << e.error().message();
+  DobCsmcParameters<double> q = DobCsmcParameters<double>::paper();
+  q.command_alpha(0) = 1.5;
+  const auto f = DobCsmcController<double>::create(q);
+  ASSERT_FALSE(f.ok());
+  EXPECT_EQ(std::string(f.error().message()).rfind("dob_csmc.command_alpha[0] = 1.5: must lie in (0, 1]", 0), 0u) << f.error().message();
+}
+
 }  // namespace
 }  // namespace helicontrol

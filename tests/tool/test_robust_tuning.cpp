@@ -31,17 +31,17 @@ TEST(RobustTuning, CornerPlantsChangeOnlyHubStiffnessAndLags) {
   EXPECT_EQ(slow, 2);
 }
 
-TEST(RobustTuning, TheTableOneSearchSpaceIsUnchangedAndRefinedAddsItsKnobs) {
+TEST(RobustTuning, TheSearchSpaceOfPaperFixedAndWhatRefinedAdds) {
   ControllerParameters p;
   ASSERT_TRUE(preset_parameters(ControllerKind::kDiEnmpc, "paper-fixed", &p));
   std::vector<std::string> keys;
   for (const Knob& k : search_knobs(p)) keys.push_back(k.key);
   EXPECT_EQ(keys, (std::vector<std::string>{"eps_t", "eps_r", "eps2_z", "eps2_xy", "eps3", "eps4", "alpha_t_xy",
-                                            "alpha_r"}));
+                                            "alpha_thrust", "alpha_r"}));
   ASSERT_TRUE(preset_parameters(ControllerKind::kDiEnmpc, "refined", &p));
   keys.clear();
   for (const Knob& k : search_knobs(p)) keys.push_back(k.key);
-  EXPECT_EQ(keys.size(), 12u);  // no K_beta_model: refined leaves the hub stiffness out
+  EXPECT_EQ(keys.size(), 13u);  // no K_beta_model: refined leaves the hub stiffness out
   EXPECT_EQ(keys.back(), "max_vertical_acceleration");
 }
 

@@ -3,7 +3,10 @@
 #include <gtest/gtest.h>
 
 #include <atomic>
+#include <cmath>
 #include <fstream>
+#include <functional>
+#include <map>
 #include <set>
 #include <stdexcept>
 #include <string>
@@ -48,22 +51,99 @@ TEST(ControllerTable, TheHeaderCodeNamesTheParameterTheKnobSets) {
   EXPECT_EQ(find(ControllerKind::kDiEnmpc, "alpha_r").cpp, "p.alpha_r = Vec3<S>::Constant(S(%.17g));");
 }
 
-// alpha_t_xy keeps its current behaviour (a known open bug): it writes alpha_t(0) and alpha_t(1),
-// T_m's and φ_d's coefficients, leaves alpha_t(2) alone and reads alpha_t(1); the table says so.
-TEST(ControllerTable, AlphaTXyWritesElementsZeroAndOne) {
-  ControllerParameters p;
-  ASSERT_TRUE(preset_parameters(ControllerKind::kDiEnmpc, "paper-fixed", &p));
-  const double theta = p.di_enmpc.alpha_t(2);
-  for (const Knob& k : knobs(ControllerKind::kDiEnmpc)) {
-    if (std::string(k.key) != "alpha_t_xy") continue;
-    k.set(&p, 0.25);
-    EXPECT_EQ(k.cpp, "p.alpha_t(0) = p.alpha_t(1) = S(%.17g);");
-    EXPECT_EQ(k.sets, "alpha_t(0), alpha_t(1)");
-    EXPECT_EQ(k.note, "T_m, φ_d");
+// Every knob sets the parameter it documents and nothing else. The parameters are read here
+// directly, by their member paths, not through the knob's own accessor: a knob that wrote the
+// wrong element (as alpha_t_xy once did: T_m's and φ_d's instead of φ_d's and θ_d's) fails.
+using Reader = std::function<std::vector<double>(const ControllerParameters&)>;
+
+const std::map<std::string, Reader>& documented_parameters(ControllerKind k) {
+  using V = std::vector<double>;
+  static const std::map<std::string, Reader> di = {
+      {"eps_t", [](const ControllerParameters& p) { return V{p.di_enmpc.eps_t}; }},
+      {"eps_r", [](const ControllerParameters& p) { return V{p.di_enmpc.eps_r}; }},
+      {"eps2_z", [](const ControllerParameters& p) { return V{p.di_enmpc.eps2_z}; }},
+      {"eps2_xy", [](const ControllerParameters& p) { return V{p.di_enmpc.eps2_xy}; }},
+      {"eps3", [](const ControllerParameters& p) { return V{p.di_enmpc.eps3}; }},
+      {"eps4", [](const ControllerParameters& p) { return V{p.di_enmpc.observer.eps4}; }},
+      {"alpha_t_xy", [](const ControllerParameters& p) { return V{p.di_enmpc.alpha_t(1), p.di_enmpc.alpha_t(2)}; }},
+      {"alpha_thrust", [](const ControllerParameters& p) { return V{p.di_enmpc.alpha_t(0)}; }},
+      {"alpha_r",
+       [](const ControllerParameters& p) { return V{p.di_enmpc.alpha_r(0), p.di_enmpc.alpha_r(1), p.di_enmpc.alpha_r(2)}; }},
+      {"K_beta_model", [](const ControllerParameters& p) { return V{p.di_enmpc.model.K_beta}; }},
+      {"tilt_thrust_fraction", [](const ControllerParameters& p) { return V{p.di_enmpc.tilt_thrust_fraction}; }},
+      {"governor_speed", [](const ControllerParameters& p) { return V{p.di_enmpc.governor_speed}; }},
+      {"max_horizontal_acceleration",
+       [](const ControllerParameters& p) { return V{p.di_enmpc.max_horizontal_acceleration}; }},
+      {"max_vertical_acceleration", [](const ControllerParameters& p) { return V{p.di_enmpc.max_vertical_acceleration}; }},
+  };
+  static const std::map<std::string, Reader> en = {
+      {"H_t", [](const ControllerParameters& p) { return V{p.enmpc.H_t}; }},
+      {"H_r", [](const ControllerParameters& p) { return V{p.enmpc.H_r}; }},
+      {"L_p", [](const ControllerParameters& p) { return V{p.enmpc.dob.L_p}; }},
+      {"L_eta", [](const ControllerParameters& p) { return V{p.enmpc.dob.L_eta}; }},
+      {"alpha_thrust", [](const ControllerParameters& p) { return V{p.enmpc.command_alpha(0)}; }},
+      {"alpha_r",
+       [](const ControllerParameters& p) { return V{p.enmpc.command_alpha(1), p.enmpc.command_alpha(2), p.enmpc.command_alpha(3)}; }},
+  };
+  static const std::map<std::string, Reader> dob = {
+      {"lambda", [](const ControllerParameters& p) { return V{p.dob_csmc.lambda}; }},
+      {"c1", [](const ControllerParameters& p) { return V{p.dob_csmc.c1}; }},
+      {"c2", [](const ControllerParameters& p) { return V{p.dob_csmc.c2}; }},
+      {"lambda_psi", [](const ControllerParameters& p) { return V{p.dob_csmc.lambda_psi}; }},
+      {"c1_psi", [](const ControllerParameters& p) { return V{p.dob_csmc.c1_psi}; }},
+      {"c2_psi", [](const ControllerParameters& p) { return V{p.dob_csmc.c2_psi}; }},
+      {"L_p", [](const ControllerParameters& p) { return V{p.dob_csmc.dob.L_p}; }},
+      {"L_eta", [](const ControllerParameters& p) { return V{p.dob_csmc.dob.L_eta}; }},
+      {"alpha_thrust", [](const ControllerParameters& p) { return V{p.dob_csmc.command_alpha(0)}; }},
+      {"alpha_r",
+       [](const ControllerParameters& p) {
+         return V{p.dob_csmc.command_alpha(1), p.dob_csmc.command_alpha(2), p.dob_csmc.command_alpha(3)};
+       }},
+  };
+  return k == ControllerKind::kDiEnmpc ? di : k == ControllerKind::kEnmpc ? en : dob;
+}
+
+TEST(ControllerTable, EveryKnobSetsTheParameterItDocumentsAndNoOther) {
+  for (ControllerKind k : all_controllers()) {
+    const std::map<std::string, Reader>& readers = documented_parameters(k);
+    EXPECT_EQ(readers.size(), knobs(k).size()) << controller_name(k) << ": a knob without its reader here";
+    for (const Knob& knob : knobs(k)) {
+      SCOPED_TRACE(std::string(controller_name(k)) + " " + knob.key);
+      ASSERT_TRUE(readers.count(knob.key));
+      ControllerParameters p;
+      ASSERT_TRUE(preset_parameters(k, "paper", &p));
+      // A value inside the range and different from every paper value: the geometric middle, nudged.
+      const double v = std::sqrt(knob.lo * knob.hi) * 1.0123;
+      ControllerParameters q = p;
+      knob.set(&q, v);
+      for (double x : readers.at(knob.key)(q)) EXPECT_DOUBLE_EQ(x, v);
+      EXPECT_DOUBLE_EQ(knob.get(q), v);
+      for (const Knob& other : knobs(k)) {  // every other knob's parameters are untouched
+        if (std::string(other.key) == knob.key) continue;
+        EXPECT_EQ(readers.at(other.key)(q), readers.at(other.key)(p)) << "changed by it: " << other.key;
+      }
+    }
   }
-  EXPECT_EQ(p.di_enmpc.alpha_t(0), 0.25);
-  EXPECT_EQ(p.di_enmpc.alpha_t(1), 0.25);
-  EXPECT_EQ(p.di_enmpc.alpha_t(2), theta);
+}
+
+// The reading of α_t (docs/protocol.md): u_t = (T_m, φ_d, θ_d), the paper's α_t = [0.15, 0.15, 0.95]
+// in its (x, y, z) order gives T_m 0.95 and φ_d, θ_d 0.15; the baselines' command low-pass is off.
+TEST(ControllerTable, ThePaperPresetsReadAlphaTInTheOrderOfTheirCommands) {
+  for (const char* preset : {"paper", "paper-fixed"}) {
+    ControllerParameters p;
+    ASSERT_TRUE(preset_parameters(ControllerKind::kDiEnmpc, preset, &p));
+    EXPECT_EQ(p.di_enmpc.alpha_t, Vec3<double>(0.95, 0.15, 0.15)) << preset;
+  }
+  for (ControllerKind k : {ControllerKind::kEnmpc, ControllerKind::kDobCsmc}) {
+    ControllerParameters p;
+    ASSERT_TRUE(preset_parameters(k, "paper", &p));
+    EXPECT_EQ((k == ControllerKind::kEnmpc ? p.enmpc.command_alpha : p.dob_csmc.command_alpha), Vec4<double>::Ones());
+  }
+  // The first protocol's records keep the numbers they were tuned to.
+  ControllerParameters t;
+  ASSERT_TRUE(preset_parameters(ControllerKind::kDiEnmpc, "tuned", &t));
+  EXPECT_EQ(t.di_enmpc.alpha_t(2), 0.95);
+  EXPECT_EQ(t.di_enmpc.alpha_t(0), t.di_enmpc.alpha_t(1));
 }
 
 TEST(ControllerTable, TheKnobTableListsEveryKnobOnce) {
@@ -71,7 +151,7 @@ TEST(ControllerTable, TheKnobTableListsEveryKnobOnce) {
   std::size_t rows = 0;
   for (ControllerKind k : all_controllers()) rows += knobs(k).size();
   EXPECT_EQ(static_cast<std::size_t>(std::count(md.begin(), md.end(), '\n')), rows + 2);
-  EXPECT_NE(md.find("| di-enmpc | `alpha_t_xy` | [0.01, 1] |  | `alpha_t(0), alpha_t(1)` (T_m, φ_d) |"),
+  EXPECT_NE(md.find("| di-enmpc | `alpha_t_xy` | [0.01, 1] |  | `alpha_t(1), alpha_t(2)` (φ_d, θ_d) |"),
             std::string::npos);
 }
 

@@ -24,7 +24,9 @@
 //   3. ν = [ν_p; ν_ψ] from the controller's law (ENMPC or DOB-CSMC)
 //   4. [v1; η̈_des] = G⁻¹ [ν_p − α_p; ν_ψ]                                          (method.md §6)
 //   5. u_r = B_R⁻¹ (η̈_des − a_R − d̂_η), affine model at (η_meas, η̇_meas, T_m = ζ1) (method.md §6)
-//   6. limits: T_m = ζ1 ∈ [T_min, M_t], u_r to ±M_r; apply [ζ1, sat(u_r)] over [kT, (k+1)T)
+//   6. limits: T_m = ζ1 ∈ [T_min, M_t], u_r to ±M_r; the optional command low-pass
+//      C ← C + α ⊙ ([ζ1, sat(u_r)] − C) (eq. 36's form; α = 1, off, in the paper presets:
+//      docs/baselines.md, "Command low-pass"); apply C over [kT, (k+1)T)
 //   7. DOB step with the measurements of tick k and the APPLIED inputs             (method.md §6)
 //   8. ζ1 ← clamp(ζ1 + T ζ2, T_min, M_t), ζ2 ← ζ2 + T v1 (frozen while ζ1 is clamped and v1
 //      pushes outward; the outward part of ζ2 is dropped when ζ1 is clamped)       (method.md §6)
@@ -49,6 +51,7 @@
 #include "helicontrol/core/small_lu.hpp"
 #include "helicontrol/core/types.hpp"
 #include "helicontrol/estimate/disturbance_observer.hpp"
+#include "helicontrol/filter/low_pass.hpp"
 #include "helicontrol/filter/saturation.hpp"
 #include "helicontrol/interface/controller.hpp"
 #include "helicontrol/model/control_model.hpp"
@@ -221,6 +224,10 @@ template <typename S> struct BaselineCoreParameters {
   /// The servo lags [T_m, T_t, a1s, b1s] the latency compensation assumes (first order, s; 0: a
   /// command acts at once, the default), in [0, 10] (control/latency.hpp).
   Vec4<S> latency_servo_tau = Vec4<S>::Zero();
+  /// First-order low-pass of the applied command [T_m, T_t, a1s, b1s], C ← C + α ⊙ (u_s − C)
+  /// (the form of eq. 36, DI-ENMPC's command stage), each α in (0, 1]; 1 passes the saturated
+  /// command through exactly (off: every paper preset; docs/baselines.md, "Command low-pass").
+  Vec4<S> command_alpha = Vec4<S>::Ones();
 
   S T_min() const { return T_min_fraction * model.m * model.g; }
 
@@ -251,6 +258,9 @@ template <typename S> struct BaselineCoreParameters {
            static_cast<double>(latency_ticks), "must lie in [0, 8] ticks (0: no latency compensation)");
     for (int i = 0; i < 4; ++i)
       c.in_range(name(f, sizeof f, prefix, "latency_servo_tau"), latency_servo_tau(i), 0.0, 10.0);
+    LowPassParams<S, 4> lp;
+    lp.alpha = command_alpha;
+    c.merge(lp.validate(name(f, sizeof f, prefix, "command_alpha")));
     return c.result();
   }
 };
@@ -276,7 +286,11 @@ template <typename S> class BaselineCore {
     if (!dob.ok()) return dob.error();
     auto sat = SymmetricSaturation<S, 3>::create(rotational_limits(p.M_r));
     if (!sat.ok()) return sat.error();
-    return BaselineCore(p, dob.value(), sat.value());
+    LowPassParams<S, 4> lp;
+    lp.alpha = p.command_alpha;
+    auto command_lp = LowPass<S, 4>::create(lp);
+    if (!command_lp.ok()) return command_lp.error();
+    return BaselineCore(p, dob.value(), sat.value(), command_lp.value());
   }
 
   /// ζ1 = m g, ζ2 = 0, u_r = hover trim (clamped), DOB with d̂ = 0 (method.md §6); the DOB starts
@@ -303,6 +317,7 @@ template <typename S> class BaselineCore {
     last_.saturated = last_.commanded;
     last_.applied = last_.commanded;
     write_diagnostics(&last_);
+    command_lp_.reset(last_.applied);
     latency_.reset(last_.applied);
   }
 
@@ -395,7 +410,8 @@ template <typename S> class BaselineCore {
     if (u_r_s.flags.any()) status |= BaselineStatus::kRotationalOnLimit;
     out->commanded = Vec4<S>(zeta1_, u_r(0), u_r(1), u_r(2));
     out->saturated = Vec4<S>(T_m, u_r_s.value(0), u_r_s.value(1), u_r_s.value(2));
-    out->applied = out->saturated;
+    command_lp_.update(out->saturated);  // finite: the saturation's output always is
+    out->applied = command_lp_.value();
 
     // 7. DOB with the measurements of tick k and the applied inputs (method.md §6); with latency
     //    compensation, the inputs that acted on the measured state (applied latency_ticks ago).
@@ -405,7 +421,8 @@ template <typename S> class BaselineCore {
           ModelStatus::kOk)
         status |= BaselineStatus::kObserverHeld;
       latency_.record(out->applied);
-    } else if (dob_.step(p_.model, y.velocity, y.euler, rates, T_m, u_r_s.value) != ModelStatus::kOk) {
+    } else if (dob_.step(p_.model, y.velocity, y.euler, rates, out->applied(0), Vec3<S>(out->applied.template tail<3>())) !=
+               ModelStatus::kOk) {
       status |= BaselineStatus::kObserverHeld;
     }
 
@@ -437,11 +454,12 @@ template <typename S> class BaselineCore {
 
  private:
   BaselineCore(const BaselineCoreParameters<S>& p, const DisturbanceObserver<S>& dob,
-               const SymmetricSaturation<S, 3>& sat)
+               const SymmetricSaturation<S, 3>& sat, const LowPass<S, 4>& command_lp)
       : p_(p),
         model_(p.model),
         dob_(dob),
         sat_r_(sat),
+        command_lp_(command_lp),
         T_min_(p.T_min()),
         rejections_(p.input_check.rejections_until_degraded) {
     const Vec3<S> trim = hover_trim(p.model).u_r;
@@ -497,6 +515,7 @@ template <typename S> class BaselineCore {
   ModelConstants<S> model_;  ///< p_.model with its reciprocals (the latency predictor's)
   DisturbanceObserver<S> dob_;
   SymmetricSaturation<S, 3> sat_r_;
+  LowPass<S, 4> command_lp_;  ///< the optional command low-pass (α = 1: off)
   S T_min_;
   Vec3<S> trim_u_r_ = Vec3<S>::Zero();
   S zeta1_ = S(0), zeta2_ = S(0), v1_ = S(0);

@@ -111,7 +111,10 @@ template <typename S> struct DiEnmpcParameters {
   S eps2_xy = S(0.25);     ///< translational DI, phi_d and theta_d rows (eq. 38)
   S eps3 = S(0.1);         ///< rotational DI (eq. 38)
   EhgoGains<S> observer = EhgoGains<S>::paper();  ///< EHGO gains, eps4 and the (16) levels (eq. 37)
-  Vec3<S> alpha_t = Vec3<S>(S(0.15), S(0.15), S(0.95));  ///< low-pass of u_t (eq. 36, 38)
+  /// Low-pass of u_t = (T_m, φ_d, θ_d) (eq. 36, 38). The paper prints [0.15, 0.15, 0.95] in the
+  /// order (x, y, z) of its ε2 = (0.25, 0.25, 0.1), i.e. (φ_d, θ_d, T_m): 0.95 is T_m's
+  /// (docs/protocol.md, "The reading of α_t"; method.md §5.6).
+  Vec3<S> alpha_t = Vec3<S>(S(0.95), S(0.15), S(0.15));
   Vec3<S> alpha_r = Vec3<S>(S(0.02), S(0.02), S(0.02));  ///< low-pass of u_r (eq. 36, 38)
   Vec3<S> M_t = Vec3<S>(S(18), S(0.5), S(0.5));          ///< limits of [T_m (N), phi_d, theta_d (rad)]
   Vec3<S> M_r = Vec3<S>(S(5), S(kPi<double> / 6), S(kPi<double> / 6));  ///< limits of [T_t (N), a1s, b1s (rad)]
