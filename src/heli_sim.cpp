@@ -11,6 +11,8 @@
 //   heli-sim campaign --file FILE --out DIR [--threads N] [--shard i/n] [--runs N]
 //   heli-sim merge --out DIR PART.json...                 (merges the shards of one campaign)
 //   heli-sim roa --out DIR [--threads N] [--no-plots] [--add CONTROLLER/PRESET]...
+//   heli-sim fronts --out DIR [--protocol DIR] [--budget N] [--threads N] [--shard i/n] [--write-header FILE]
+//   heli-sim fronts --merge PART.json... --out DIR [--write-header FILE]  (docs/protocol.md)
 //   heli-sim margins --out DIR [--scenario FILE] [--set CONTROLLER/PRESET]... [--seeds N...]
 //                    [--latency-ticks N|matched] [--sweeps LIST] [--threads N] [--no-plots]
 //
@@ -34,6 +36,7 @@
 #include "tool/files.hpp"
 #include "tool/margins.hpp"
 #include "tool/plan_report.hpp"
+#include "tool/protocol.hpp"
 
 namespace {
 
@@ -362,6 +365,89 @@ int finish_campaign(const fs::path& out, const std::string& name, const nlohmann
   return 0;
 }
 
+/// Writes fronts.json (and the presets header when asked) from the front points of `points`.
+int finish_fronts(const std::string& out, nlohmann::json record, const std::string& header,
+                  const std::string& command) {
+  std::string error;
+  if (!write_json(fs::path(out) / "fronts.json", record, &error)) return fail(error);
+  std::string md = "| controller | w | preset | J | tracking | effort | penalty | diverged runs | evaluations | s |\n"
+                   "|---|---|---|---|---|---|---|---|---|---|\n";
+  for (const nlohmann::json& pt : record["points"])
+    md += "| " + pt["controller"].get<std::string>() + " | " + fmt("%g", pt["weight"].get<double>()) + " | " +
+          pt["preset"].get<std::string>() + " | " + fmt("%.4f", pt["best"]["J"].get<double>()) + " | " +
+          fmt("%.4f", pt["best"]["tracking"].get<double>()) + " | " + fmt("%.4f", pt["best"]["effort"].get<double>()) +
+          " | " + fmt("%.4f", pt["best"]["penalty"].get<double>()) + " | " +
+          std::to_string(pt["best"]["diverged"].get<int>()) + " | " + std::to_string(pt["evaluations"].get<int>()) +
+          " | " + fmt("%.0f", pt["seconds"].get<double>()) + " |\n";
+  if (!write_file(fs::path(out) / "fronts.md", md, &error)) return fail(error);
+  if (!header.empty()) {
+    nlohmann::json points = record["points"];
+    if (points.size() != front_jobs().size()) return fail("--write-header needs every front point (" +
+                                                          std::to_string(front_jobs().size()) + "), not " +
+                                                          std::to_string(points.size()) + ": merge the shards first");
+    if (!write_file(header, [&](std::ostream& o) { write_protocol_header(o, points, command); }, &error))
+      return fail(error);
+  }
+  return print_output(md + "wrote " + out + "/fronts.json, fronts.md" + (header.empty() ? "" : ", " + header) + "\n");
+}
+
+int cmd_fronts(const std::string& protocol, const std::string& out, int budget, int threads,
+               const std::string& shard_text, const std::vector<std::string>& merge_parts, const std::string& header,
+               bool verbose, const std::string& command) {
+  std::string error;
+  if (!prepare_output_directory(out, &error)) return fail(error);
+  if (!header.empty() && !check_output_file(header, &error)) return fail(error);
+  if (!merge_parts.empty()) {
+    nlohmann::json merged, points = nlohmann::json::array();
+    for (const std::string& p : merge_parts) {
+      nlohmann::json j;
+      JsonFileError file_error;
+      if (!load_json_file(p, &j, &file_error, /*comments=*/false)) return fail(file_error.message(p));
+      if (!j.is_object() || !j.contains("points") || !j["points"].is_array())
+        return fail(p + ": not a fronts.json: needs the array \"points\"");
+      nlohmann::json h = j;
+      h.erase("points");
+      h.erase("shard");
+      if (merged.is_null()) merged = h;
+      else if (h != merged) return fail(p + ": not a shard of the same fronts run as " + merge_parts.front());
+      for (const nlohmann::json& pt : j["points"]) points.push_back(pt);
+    }
+    std::stable_sort(points.begin(), points.end(), [](const nlohmann::json& a, const nlohmann::json& b) {
+      return a["job"].get<int>() < b["job"].get<int>();
+    });
+    merged["shard"] = "merged";
+    merged["points"] = points;
+    return finish_fronts(out, merged, header, command);
+  }
+  int shard = 0, count = 1;
+  if (!shard_text.empty() && !parse_shard(shard_text, &shard, &count))
+    return fail("--shard: \"" + shard_text + "\" is not i/n with 0 <= i < n");
+  std::vector<ScenarioFile> flights;
+  if (!load_protocol_flights(protocol + "/training", &flights, &error)) return fail(error);
+  const std::vector<TrainingRun> runs = training_runs(flights);
+  nlohmann::json names = nlohmann::json::array();
+  for (const ScenarioFile& f : flights) names.push_back(f.name);
+  nlohmann::json record = {{"protocol", kProtocolVersion},
+                           {"budget", budget},
+                           {"training", names},
+                           {"runs_per_evaluation", runs.size()},
+                           {"shard", std::to_string(shard) + "/" + std::to_string(count)},
+                           {"points", nlohmann::json::array()}};
+  const std::vector<std::pair<ControllerKind, double>> jobs = front_jobs();
+  for (std::size_t j = static_cast<std::size_t>(shard); j < jobs.size(); j += static_cast<std::size_t>(count)) {
+    const FrontPoint f = tune_front_point(jobs[j].first, jobs[j].second, budget, runs, threads, verbose);
+    nlohmann::json pt = front_point_json(f);
+    pt["job"] = j;
+    std::fprintf(stderr, "fronts: %s w = %g: J %.5f -> %.5f (tracking %.4f, effort %.4f, penalty %.4f) in %.0f s\n",
+                 controller_name(f.kind), f.weight, f.start_parts.J, f.best_parts.J, f.best_parts.tracking,
+                 f.best_parts.effort, f.best_parts.penalty, f.seconds);
+    record["points"].push_back(pt);
+    // Written after every point: a long run that stops keeps what it finished.
+    if (!write_json(fs::path(out) / "fronts.json", record, &error)) return fail(error);
+  }
+  return finish_fronts(out, record, count == 1 ? header : "", command);
+}
+
 int cmd_campaign(const std::string& file, const std::string& out, int threads, const std::string& shard_text,
                  int runs_override, int latency) {
   CampaignFile f;
@@ -640,6 +726,20 @@ int main(int argc, char** argv) {
   std::vector<std::string> roa_extra;
   roa->add_option("--add", roa_extra, "further gain sets CONTROLLER/PRESET, e.g. di-enmpc/refined");
 
+  std::string fronts_out = "out/fronts", fronts_protocol = "examples/protocol/v1", fronts_header, fronts_shard;
+  std::vector<std::string> fronts_merge;
+  int fronts_budget = kProtocolBudget;
+  bool fronts_verbose = false;
+  CLI::App* fronts = app.add_subcommand("fronts", "tune every controller's front under the benchmark protocol (docs/protocol.md)");
+  fronts->add_option("--out", fronts_out, "output directory: fronts.json, fronts.md")->required();
+  fronts->add_option("--protocol", fronts_protocol, "the protocol's folder (its training/ flights)");
+  fronts->add_option("--budget", fronts_budget, "objective evaluations per point (the protocol's: 400)")->check(CLI::Range(2, 100000));
+  fronts->add_option("--threads", threads, "worker threads")->check(CLI::Range(1, 64));
+  fronts->add_option("--shard", fronts_shard, "tune only jobs i, i+n, ... of the 15 (i/n), then merge");
+  fronts->add_option("--merge", fronts_merge, "merge the fronts.json of every shard instead of tuning");
+  fronts->add_option("--write-header", fronts_header, "write include/helicontrol/control/protocol_presets.hpp");
+  fronts->add_flag("-v,--verbose", fronts_verbose, "print every evaluation");
+
   std::string margins_out = "out/margins", margins_latency, margins_sweeps = "delay,rate,effectiveness,estimate";
   std::vector<std::string> margin_sets;
   std::vector<long long> margin_seeds;
@@ -671,6 +771,12 @@ int main(int argc, char** argv) {
     if (*campaign) return cmd_campaign(campaign_file, campaign_out, threads, shard, campaign_runs, latency);
     if (*merge) return cmd_merge(parts, merge_out);
     if (*roa) return cmd_roa(roa_out, threads, !no_plots, roa_extra);
+    if (*fronts) {
+      std::string command = "heli-sim fronts --out " + fronts_out + " --budget " + std::to_string(fronts_budget) +
+                            (fronts_header.empty() ? "" : " --write-header " + fronts_header);
+      return cmd_fronts(fronts_protocol, fronts_out, fronts_budget, threads, fronts_shard, fronts_merge, fronts_header,
+                        fronts_verbose, command);
+    }
     if (*margins)
       return cmd_margins(scenario, margins_out, margin_sets, margin_seeds, margins_latency, margins_sweeps, threads,
                          !no_plots);

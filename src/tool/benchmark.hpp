@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <functional>
 #include <limits>
 #include <string>
 #include <vector>
@@ -162,10 +163,11 @@ inline std::vector<Knob> search_knobs(const ControllerParameters& start) {
   return ks;
 }
 
-/// Multi-plant tuning: the same search over `plants` (one plant: the single-flight tuning), the
-/// objective combined by `how`.
-inline TuneResult tune(const std::vector<Scenario<double>>& plants, PlantAggregate how,
-                       const ControllerParameters& start, int budget, int threads, bool verbose) {
+/// The search of every tuning: Nelder–Mead on the logarithms of the searched knobs of `start`
+/// (initial steps of 0.5 in ln, a factor 1.65; clamped to the knobs' ranges) with `budget`
+/// evaluations of `objective`; a gain set the controller refuses scores 1000 without a flight.
+inline TuneResult tune_with(const ControllerParameters& start, int budget,
+                            const std::function<double(const ControllerParameters&)>& objective, bool verbose) {
   const std::vector<Knob> ks = search_knobs(start);
   std::vector<double> x0, step, lo, hi;
   for (const Knob& k : ks) {
@@ -180,9 +182,9 @@ inline TuneResult tune(const std::vector<Scenario<double>>& plants, PlantAggrega
     return p;
   };
   int count = 0;
-  const auto objective = [&](const std::vector<double>& x) {
+  const auto f = [&](const std::vector<double>& x) {
     const ControllerParameters p = with(x);
-    const double J = validate(p).ok() ? multi_plant_objective(plants, p, threads, how) : 1000.0;
+    const double J = validate(p).ok() ? objective(p) : 1000.0;
     ++count;
     if (verbose) {
       std::fprintf(stderr, "tune %s %3d/%d J = %.5f  ", controller_name(start.kind), count, budget, J);
@@ -193,7 +195,7 @@ inline TuneResult tune(const std::vector<Scenario<double>>& plants, PlantAggrega
   };
   NelderMeadOptions o;
   o.max_evaluations = budget;
-  const NelderMeadResult r = nelder_mead(objective, x0, step, lo, hi, o);
+  const NelderMeadResult r = nelder_mead(f, x0, step, lo, hi, o);
   TuneResult t;
   t.start = start;
   t.best = with(r.x);
@@ -202,6 +204,15 @@ inline TuneResult tune(const std::vector<Scenario<double>>& plants, PlantAggrega
   t.evaluations = r.evaluations;
   t.history = r.history;
   return t;
+}
+
+/// Multi-plant tuning: the same search over `plants` (one plant: the single-flight tuning), the
+/// objective combined by `how`.
+inline TuneResult tune(const std::vector<Scenario<double>>& plants, PlantAggregate how,
+                       const ControllerParameters& start, int budget, int threads, bool verbose) {
+  return tune_with(
+      start, budget, [&](const ControllerParameters& p) { return multi_plant_objective(plants, p, threads, how); },
+      verbose);
 }
 
 /// Tunes every knob of `start.kind` on `scenario` (log-scale Nelder–Mead, initial steps of 0.5

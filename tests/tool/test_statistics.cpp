@@ -230,8 +230,9 @@ TEST(StatisticsComparePair, DivergenceDecidesFirst) {
   EXPECT_EQ(c.outcome, PairOutcome::kWin);
 
   // The mirror: A diverges alone on 6 seeds and loses although its RMSe is better elsewhere.
-  for (int i = 0; i < 6; ++i) seeds[i] = {true, false, 9.0, 1.5, 10.0, 10.0};
-  for (int i = 6; i < 20; ++i) seeds[i] = both_fly(-0.2 + spread(i), spread(i + 2));
+  seeds.clear();
+  for (int i = 0; i < 6; ++i) seeds.push_back({true, false, 9.0, 1.5, 10.0, 10.0});
+  for (int i = 0; i < 14; ++i) seeds.push_back(both_fly(-0.2 + spread(i), spread(i + 2)));
   EXPECT_EQ(compare_pair(seeds).outcome, PairOutcome::kLoss);
 }
 

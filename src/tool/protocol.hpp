@@ -1,0 +1,277 @@
+// The benchmark protocol, version 1 (docs/protocol.md): the training set (its flights on the
+// eight corner plants, one seed per run), the objective (tracking + w x effort + penalties), the
+// tuning of each controller's front at the protocol's weights, and the header of the presets
+// it produces. Everything here follows docs/protocol.md; a change there is a new version.
+#pragma once
+
+#include <algorithm>
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "tool/benchmark.hpp"
+#include "tool/campaigns.hpp"
+
+namespace helicontrol::tool {
+
+constexpr int kProtocolVersion = 1;
+
+/// The protocol's effort weights (docs/protocol.md, "Tuning") and the one of `balanced`.
+inline std::vector<double> protocol_weights() { return {0.0, 0.03, 0.1, 0.3, 1.0}; }
+constexpr double kBalancedWeight = 0.1;
+constexpr int kProtocolBudget = 400;
+
+/// The preset name of a front point: "balanced" at w = 0.1, else "front-<w>" ("front-0.03").
+inline std::string front_preset_name(double w) {
+  if (w == kBalancedWeight) return "balanced";
+  char s[32];
+  std::snprintf(s, sizeof s, "front-%g", w);
+  return s;
+}
+
+// ---- training set ------------------------------------------------------------------------------
+
+/// Corner c (0-7) of the half fraction (docs/protocol.md, "Plants"): bit 0 mass x {0.8, 1.2}, bit 1
+/// inertia x {0.7, 1.3}, bit 2 K_beta {0, 2} N m/rad; the actuator lags x 2 when the product of the
+/// three levels is +1 (an even number of low levels), else x 0.5.
+inline Scenario<double> corner_plant(Scenario<double> s, int c) {
+  const bool m = (c & 1) != 0, J = (c & 2) != 0, K = (c & 4) != 0;
+  const int low = !m + !J + !K;
+  s.perturbation.mass_scale = m ? 1.2 : 0.8;
+  s.perturbation.inertia_scale = J ? 1.3 : 0.7;
+  s.perturbation.K_beta = K ? 2.0 : 0.0;
+  s.actuator_tau = s.actuator_tau * (low % 2 == 0 ? 2.0 : 0.5);
+  return s;
+}
+
+/// One training run: flight f (1-8, the files in name order) on corner c, seed 50000 + 100 f + c.
+struct TrainingRun {
+  int flight = 0, corner = 0;
+  std::string name;
+  Scenario<double> scenario;
+};
+
+/// The scenario files of a protocol folder ("training" or "evaluation"), in name order.
+inline bool load_protocol_flights(const std::string& dir, std::vector<ScenarioFile>* out, std::string* error) {
+  std::vector<std::filesystem::path> files;
+  std::error_code ec;
+  for (const auto& e : std::filesystem::directory_iterator(dir, ec))
+    if (e.path().extension() == ".json") files.push_back(e.path());
+  if (ec || files.empty()) {
+    *error = dir + ": no protocol flights (" + (ec ? ec.message() : std::string("no .json file")) + ")";
+    return false;
+  }
+  std::sort(files.begin(), files.end());
+  out->clear();
+  for (const std::filesystem::path& p : files) {
+    ScenarioFile f;
+    JsonErrors errors;
+    if (!load_scenario_file(p.string(), &f, &errors)) {
+      *error = p.string() + " refused:\n" + errors.text();
+      return false;
+    }
+    out->push_back(f);
+  }
+  return true;
+}
+
+inline std::vector<TrainingRun> training_runs(const std::vector<ScenarioFile>& flights) {
+  std::vector<TrainingRun> runs;
+  for (std::size_t f = 0; f < flights.size(); ++f)
+    for (int c = 0; c < 8; ++c) {
+      TrainingRun r{static_cast<int>(f) + 1, c, flights[f].name, corner_plant(flights[f].scenario, c)};
+      r.scenario.seeds = {static_cast<std::uint64_t>(50000 + 100 * r.flight + c)};
+      runs.push_back(r);
+    }
+  return runs;
+}
+
+// ---- objective ---------------------------------------------------------------------------------
+
+/// The slew scales of the effort: the class's servo rate limits (servo_class_defaults()).
+inline Vec4<double> effort_scales() { return PlantParameters<double>::servo_class_defaults().actuator_rate_limit; }
+
+/// E = sum_i RMS(du_i/dt) / s_i over the applied inputs (docs/protocol.md, "Objective").
+inline double protocol_effort(const FlightMetrics<double>& m) {
+  const Vec4<double> s = effort_scales();
+  double e = 0;
+  for (int i = 0; i < 4; ++i) e += m.command_rate_rms[static_cast<std::size_t>(i)] / s(i);
+  return e;
+}
+
+/// What the objective needs of one run.
+struct RunScore {
+  bool ok = false;  ///< the controller was built and the run set up
+  bool diverged = false;
+  double completed = 0;  ///< ticks run / ticks planned
+  double rmse = 0, effort = 0, peak_tilt_rad = 0, time_on_limit_fraction = 0;
+};
+
+/// Flies every run of `runs` with `params` on `threads` threads (one log per worker).
+inline std::vector<RunScore> fly_runs(const std::vector<TrainingRun>& runs, const ControllerParameters& params,
+                                      int threads) {
+  std::vector<RunScore> out(runs.size());
+  const InputBox4 box = input_box(params);
+  std::int64_t longest = 1;
+  for (const TrainingRun& r : runs) longest = std::max(longest, r.scenario.ticks());
+  const int workers = std::max(1, std::min(threads, static_cast<int>(runs.size())));
+  WorkerLogs logs(workers, longest);
+  parallel_for_workers(static_cast<int>(runs.size()), workers, [&](int i, int worker) {
+    const TrainingRun& run = runs[static_cast<std::size_t>(i)];
+    RunScore& s = out[static_cast<std::size_t>(i)];
+    ConfigError e;
+    std::unique_ptr<Controller<double>> c = make_controller(params, &e);
+    if (!c) return;
+    FlightLog<double>* log = logs.get(worker, run.scenario.ticks());
+    auto flown = fly_scenario(run.scenario, run.scenario.seeds.front(), *c, log);
+    if (!flown.ok()) return;
+    s.ok = true;
+    s.diverged = flown->run.diverged;
+    s.completed = static_cast<double>(flown->run.ticks_run) / static_cast<double>(run.scenario.ticks());
+    s.rmse = flown->metrics.rmse_total;
+    s.effort = protocol_effort(flown->metrics);
+    s.peak_tilt_rad = flown->metrics.peak_tilt_rad;
+    s.time_on_limit_fraction = time_on_limit(log->rows(), box, run.scenario.control_period) / run.scenario.duration_s;
+  });
+  return out;
+}
+
+/// J and its parts (docs/protocol.md, "Objective").
+struct ObjectiveParts {
+  double J = 0, tracking = 0, effort = 0, penalty = 0;
+  int diverged = 0;
+};
+
+constexpr double kTiltBound = 0.7;           ///< rad
+constexpr double kOnLimitBound = 0.10;       ///< fraction of the flight
+constexpr double kPenaltyPerUnit = 10.0;     ///< per rad above the tilt bound, per unit fraction above the limit bound
+constexpr double kRefusedObjective = 1000.0;
+
+inline ObjectiveParts protocol_objective(const std::vector<TrainingRun>& runs, const std::vector<RunScore>& scores,
+                                         double w) {
+  ObjectiveParts o;
+  int flights = 0;
+  for (const TrainingRun& r : runs) flights = std::max(flights, r.flight);
+  std::vector<double> T(static_cast<std::size_t>(flights), 0.0), E(static_cast<std::size_t>(flights), 0.0);
+  for (std::size_t i = 0; i < runs.size(); ++i) {
+    const RunScore& s = scores[i];
+    if (!s.ok) {
+      o.J = kRefusedObjective;
+      return o;
+    }
+    if (s.diverged) {
+      ++o.diverged;
+      o.penalty += 10.0 + 10.0 * (1.0 - s.completed);
+      continue;
+    }
+    const std::size_t f = static_cast<std::size_t>(runs[i].flight - 1);
+    T[f] = std::max(T[f], s.rmse);
+    E[f] = std::max(E[f], s.effort);
+    o.penalty += kPenaltyPerUnit * std::max(0.0, s.peak_tilt_rad - kTiltBound);
+    o.penalty += kPenaltyPerUnit * std::max(0.0, s.time_on_limit_fraction - kOnLimitBound);
+  }
+  for (int f = 0; f < flights; ++f) {
+    o.tracking += T[static_cast<std::size_t>(f)] / flights;
+    o.effort += E[static_cast<std::size_t>(f)] / flights;
+  }
+  o.J = o.tracking + w * o.effort + o.penalty;
+  return o;
+}
+
+// ---- tuning ------------------------------------------------------------------------------------
+
+/// The starting point of a controller (docs/protocol.md, "Starting points"): DI-ENMPC paper-fixed,
+/// the baselines paper, each told one tick of latency with the servo lag model of 0.05 s.
+inline ControllerParameters protocol_start(ControllerKind k) {
+  ControllerParameters p;
+  preset_parameters(k, k == ControllerKind::kDiEnmpc ? "paper-fixed" : "paper", &p);
+  set_latency_ticks(&p, 1);
+  set_latency_servo_tau(&p, Vec4<double>::Constant(0.05));
+  return p;
+}
+
+/// One tuned point of a front.
+struct FrontPoint {
+  ControllerKind kind = ControllerKind::kDiEnmpc;
+  double weight = 0;
+  TuneResult result;
+  ObjectiveParts start_parts, best_parts;
+  double seconds = 0;
+};
+
+inline FrontPoint tune_front_point(ControllerKind k, double w, int budget, const std::vector<TrainingRun>& runs,
+                                   int threads, bool verbose) {
+  const auto t0 = std::chrono::steady_clock::now();
+  FrontPoint f;
+  f.kind = k;
+  f.weight = w;
+  const auto J = [&](const ControllerParameters& p) { return protocol_objective(runs, fly_runs(runs, p, threads), w).J; };
+  f.result = tune_with(protocol_start(k), budget, J, verbose);
+  f.start_parts = protocol_objective(runs, fly_runs(runs, f.result.start, threads), w);
+  f.best_parts = protocol_objective(runs, fly_runs(runs, f.result.best, threads), w);
+  f.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return f;
+}
+
+/// The jobs of the fronts, controller-major: job j is controller j / 5 at weight j % 5.
+inline std::vector<std::pair<ControllerKind, double>> front_jobs() {
+  std::vector<std::pair<ControllerKind, double>> v;
+  for (ControllerKind k : all_controllers())
+    for (double w : protocol_weights()) v.emplace_back(k, w);
+  return v;
+}
+
+inline nlohmann::json parts_json(const ObjectiveParts& o) {
+  return {{"J", o.J}, {"tracking", o.tracking}, {"effort", o.effort}, {"penalty", o.penalty}, {"diverged", o.diverged}};
+}
+
+inline nlohmann::json front_point_json(const FrontPoint& f) {
+  return {{"controller", controller_name(f.kind)},
+          {"weight", f.weight},
+          {"preset", front_preset_name(f.weight)},
+          {"evaluations", f.result.evaluations},
+          {"start", parts_json(f.start_parts)},
+          {"best", parts_json(f.best_parts)},
+          {"knobs", knobs_to_json(f.result.best)},
+          {"history", f.result.history},
+          {"seconds", f.seconds}};
+}
+
+/// The header of the protocol's presets (include/helicontrol/control/protocol_presets.hpp): per
+/// controller and weight a function `<name>_<controller>_parameters<S>()` from the starting point,
+/// with the latency setting and every searched knob.
+inline void write_protocol_header(std::ostream& o, const nlohmann::json& points, const std::string& command) {
+  o << "// The presets of benchmark protocol version " << kProtocolVersion
+    << " (docs/protocol.md): each controller's front, tuned at the\n// effort weights w = 0, 0.03, 0.1, 0.3, 1; "
+       "\"balanced\" is w = 0.1. GENERATED by\n//   "
+    << command
+    << "\n// Do not edit by hand: rerun the command (docs/protocol.md, \"Tuning\").\n"
+       "#pragma once\n\n#include \"helicontrol/control/di_enmpc.hpp\"\n#include \"helicontrol/control/dob_csmc.hpp\"\n"
+       "#include \"helicontrol/control/enmpc_dob.hpp\"\n\nnamespace helicontrol {\n";
+  char line[256];
+  for (const nlohmann::json& pt : points) {
+    ControllerKind k = ControllerKind::kDiEnmpc;
+    controller_from_name(pt["controller"].get<std::string>(), &k);
+    const ControllerEntry& c = controller_entry(k);
+    const ControllerParameters start = protocol_start(k);
+    std::string fn = front_preset_name(pt["weight"].get<double>());
+    std::replace(fn.begin(), fn.end(), '-', '_');
+    std::replace(fn.begin(), fn.end(), '.', '_');
+    std::snprintf(line, sizeof line, "\n/// %s, w = %g: J %.5f (tracking %.5f, effort %.5f, penalty %.5f) after %d evaluations.\n",
+                  c.name, pt["weight"].get<double>(), pt["best"]["J"].get<double>(), pt["best"]["tracking"].get<double>(),
+                  pt["best"]["effort"].get<double>(), pt["best"]["penalty"].get<double>(), pt["evaluations"].get<int>());
+    o << line << "template <typename S> " << c.cpp_type << "<S> " << fn << "_" << c.cpp_function << "() {\n  "
+      << c.cpp_type << "<S> p = " << c.tuning_start.cpp << ";\n  p.latency_ticks = 1;\n  p.latency_servo_tau = Vec4<S>::Constant(S(0.05));\n";
+    for (const Knob& kn : search_knobs(start)) {
+      std::snprintf(line, sizeof line, kn.cpp.c_str(), pt["knobs"][kn.key].get<double>());
+      o << "  " << line << "\n";
+    }
+    o << "  return p;\n}\n";
+  }
+  o << "\n}  // namespace helicontrol\n";
+}
+
+}  // namespace helicontrol::tool
