@@ -1,9 +1,9 @@
 #!/usr/bin/env bash
 # The README's main job: installs what is missing, builds, and runs the paper's Table I benchmark
-# (`heli-sim table1`: DI-ENMPC, ENMPC+DOB and DOB-CSMC with every gain set, five paired seeds of
-# the perturbed, windy, noisy flight of docs/results.md). Prints the table; writes
-# out/table1/table1.json, table1.md, the first seed's logs (CSV) and positions.png,
-# attitudes.png, inputs.png.
+# (`heli-sim table1`: DI-ENMPC, ENMPC+DOB and DOB-CSMC with every preset, 20 paired seeds of
+# the perturbed, windy, noisy flight of docs/results.md and docs/protocol.md). Prints the table
+# with its intervals; writes out/table1/table1.json, table1.md, the first seed's logs (CSV),
+# positions.png, attitudes.png, inputs.png and fronts.png.
 # Usage: scripts/main_job.sh [build-dir]
 set -euo pipefail
 cd "$(dirname "$0")/.."

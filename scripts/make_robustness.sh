@@ -41,13 +41,6 @@ awk -F' *[|] *' '
       print line " |"
     }
   }' $(for c in "${campaigns[@]}"; do echo "docs/robustness/$c.md"; done) > docs/robustness/summary.md
-# Replace the block between <!-- NAME:begin --> and <!-- NAME:end --> with docs/robustness/NAME.md.
-splice() {
-  awk -v table="docs/robustness/$1.md" -v name="$1" '
-    $0 == "<!-- " name ":begin -->" { print; while ((getline line < table) > 0) print line; skip = 1; next }
-    $0 == "<!-- " name ":end -->"   { skip = 0 }
-    !skip' docs/robustness.md > docs/robustness.md.new
-  mv docs/robustness.md.new docs/robustness.md
-}
-for c in "${campaigns[@]}" roa summary; do splice "$c"; done
+source scripts/splice.sh
+for c in "${campaigns[@]}" roa summary; do splice docs/robustness.md "$c" "docs/robustness/$c.md"; done
 echo "make_robustness: docs/robustness/ and the tables of docs/robustness.md regenerated"

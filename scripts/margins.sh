@@ -24,12 +24,6 @@ for mode in none matched; do
     cat "out/margins/$mode/margins.md"; } > "docs/robustness/margins_$mode.md"
   for png in out/margins/$mode/margins_*.png; do cp "$png" "docs/robustness/$(basename "$png" .png)_$mode.png"; done
 done
-# Replace the block between <!-- NAME:begin --> and <!-- NAME:end --> with docs/robustness/NAME.md.
-for name in margins_none margins_matched; do
-  awk -v table="docs/robustness/$name.md" -v name="$name" '
-    $0 == "<!-- " name ":begin -->" { print; while ((getline line < table) > 0) print line; skip = 1; next }
-    $0 == "<!-- " name ":end -->"   { skip = 0 }
-    !skip' docs/robustness.md > docs/robustness.md.new
-  mv docs/robustness.md.new docs/robustness.md
-done
+source scripts/splice.sh
+for name in margins_none margins_matched; do splice docs/robustness.md "$name" "docs/robustness/$name.md"; done
 echo "margins: wrote docs/robustness/margins_{none,matched}.{json,md} and the plots; reread docs/robustness.md"

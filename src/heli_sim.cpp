@@ -13,6 +13,8 @@
 //   heli-sim roa --out DIR [--threads N] [--no-plots] [--add CONTROLLER/PRESET]...
 //   heli-sim fronts --out DIR [--protocol DIR] [--budget N] [--threads N] [--shard i/n] [--write-header FILE]
 //   heli-sim fronts --merge PART.json... --out DIR [--write-header FILE]  (docs/protocol.md)
+//   heli-sim suite --out DIR [--protocol DIR] [--threads N] [--shard i/n] [--seeds-from N]
+//   heli-sim suite --merge PART.json... --out DIR          (the evaluation suite, docs/protocol.md)
 //   heli-sim margins --out DIR [--scenario FILE] [--set CONTROLLER/PRESET]... [--seeds N...]
 //                    [--latency-ticks N|matched] [--sweeps LIST] [--threads N] [--no-plots]
 //
@@ -37,6 +39,7 @@
 #include "tool/margins.hpp"
 #include "tool/plan_report.hpp"
 #include "tool/protocol.hpp"
+#include "tool/suite.hpp"
 
 namespace {
 
@@ -244,9 +247,14 @@ int cmd_table1(const std::string& scenario_path, const std::string& out, int thr
   std::string error;
   if (!load_or_builtin(scenario_path, "paper-benchmark", &f, &error)) return fail(error);
   if (!prepare_output_directory(out, &error)) return fail(error);
+  // The protocol's Table I flight (docs/protocol.md, e01): the built-in benchmark on seeds 1-20.
+  if (scenario_path.empty()) {
+    f.scenario.seeds.clear();
+    for (std::uint64_t seed = 1; seed <= 20; ++seed) f.scenario.seeds.push_back(seed);
+  }
   std::vector<FlightLog<double>> logs;
   logs.reserve(3);
-  const Table1 t = run_table1(f, threads, plots ? &logs : nullptr, std::max(0, latency));
+  const Table1 t = run_table1(f, threads, plots ? &logs : nullptr, latency);
   const std::string md = table1_markdown(t);
   std::printf("Table I on \"%s\" (%zu seeds, %.0f s each)\n\n%s\n", f.name.c_str(), f.scenario.seeds.size(),
               f.scenario.duration_s, md.c_str());
@@ -256,17 +264,48 @@ int cmd_table1(const std::string& scenario_path, const std::string& out, int thr
   if (plots) {
     std::vector<std::pair<std::string, std::string>> files;
     int i = 0;
+    const std::string shown = plot_preset();
     for (const Table1Row& r : t.rows) {
-      if (r.gains != "tuned") continue;
-      const fs::path csv = fs::path(out) / (std::string(controller_name(r.kind)) + "_tuned_seed" +
+      if (r.gains != shown) continue;
+      const fs::path csv = fs::path(out) / (std::string(controller_name(r.kind)) + "_" + shown + "_seed" +
                                             std::to_string(f.scenario.seeds.front()) + ".csv");
       const FlightLog<double>& log = logs[static_cast<std::size_t>(i++)];
       if (!write_file(csv, [&](std::ostream& o) { log.write_csv(o); }, &error)) return fail(error);
-      files.emplace_back(std::string(controller_name(r.kind)) + " (tuned)", csv.string());
+      files.emplace_back(std::string(controller_name(r.kind)) + " (" + shown + ")", csv.string());
     }
     const fs::path script = fs::path(out) / "plots.gp";
     if (!write_file(script, plot_script(fs::path(out), files), &error)) return fail(error);
     if (run_gnuplot(script)) std::printf("wrote %s/{positions,attitudes,inputs}.png\n", out.c_str());
+    // The fronts (docs/protocol.md): each controller's (effort, RMSe) points of the protocol's presets.
+    std::string gp = "set terminal pngcairo size 1000,700 noenhanced\nset grid\nset key top right\nset output '" +
+                     (fs::path(out) / "fronts.png").string() + "'\nset title 'Fronts on \"" + f.name +
+                     "\": mean RMSe against mean effort E (seeds that fly; labels: the weight w)'\n"
+                     "set xlabel 'effort E'\nset ylabel 'RMSe (paper sum)'\nset logscale x\n";
+    std::string plot;
+    for (ControllerKind k : all_controllers()) {
+      std::vector<std::pair<double, const nlohmann::json*>> pts;
+      for (const nlohmann::json& r : t.json["rows"]) {
+        const std::string g = r["gains"].get<std::string>();
+        if (r["controller"].get<std::string>() != controller_name(k) || r["origin"].get<std::string>() != "v1") continue;
+        if (r["rmse_flown"]["n"].get<int>() != r["seeds"].get<int>()) continue;  // a set that diverges has no point
+        pts.emplace_back(g == "balanced" ? kBalancedWeight : std::stod(g.substr(6)), &r);
+      }
+      if (pts.empty()) continue;
+      std::sort(pts.begin(), pts.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+      const fs::path data = fs::path(out) / (std::string("front_") + controller_name(k) + ".dat");
+      const auto write = [&](std::ostream& o) {
+        for (const auto& [w, r] : pts)
+          o << (*r)["effort_flown_mean"].get<double>() << " " << (*r)["rmse_flown"]["mean"].get<double>() << " " << w << "\n";
+      };
+      if (!write_file(data, write, &error)) return fail(error);
+      plot += (plot.empty() ? "plot " : ", ") + ("'" + data.string() + "' using 1:2 with linespoints lw 2 title '" +
+                                                 controller_name(k) + "', '' using 1:2:3 with labels offset 1,1 notitle");
+    }
+    if (!plot.empty()) {
+      const fs::path fscript = fs::path(out) / "fronts.gp";
+      if (!write_file(fscript, gp + plot + "\n", &error)) return fail(error);
+      if (run_gnuplot(fscript)) std::printf("wrote %s/fronts.png\n", out.c_str());
+    }
   }
   std::printf("wrote %s/table1.json and %s/table1.md\n", out.c_str(), out.c_str());
   return 0;
@@ -365,6 +404,39 @@ int finish_campaign(const fs::path& out, const std::string& name, const nlohmann
   return 0;
 }
 
+/// Reads the shards of one run (`--merge`): every part is a JSON object with the array `key` (its
+/// items are joined into *items); the rest, without `key` and the `dropped` keys, must be the
+/// same in every part (*header). False with the part and the reason in *error.
+bool read_shards(const std::vector<std::string>& parts, const std::string& what, const char* key,
+                 std::initializer_list<const char*> dropped, nlohmann::json* header, nlohmann::json* items,
+                 std::string* error) {
+  *header = nlohmann::json();
+  *items = nlohmann::json::array();
+  for (const std::string& p : parts) {
+    nlohmann::json j;
+    JsonFileError file_error;
+    if (!load_json_file(p, &j, &file_error, /*comments=*/false)) {
+      *error = file_error.message(p);
+      return false;
+    }
+    if (!j.is_object() || !j.contains(key) || !j[key].is_array()) {
+      *error = p + ": not a " + what + ": needs the array \"" + key + "\"";
+      return false;
+    }
+    nlohmann::json h = j;
+    h.erase(key);
+    for (const char* d : dropped) h.erase(d);
+    if (header->is_null()) {
+      *header = h;
+    } else if (h != *header) {
+      *error = p + ": not a shard of the same run as " + parts.front();
+      return false;
+    }
+    for (const nlohmann::json& item : j[key]) items->push_back(item);
+  }
+  return true;
+}
+
 /// Writes fronts.json (and the presets header when asked) from the front points of `points`.
 int finish_fronts(const std::string& out, nlohmann::json record, const std::string& header,
                   const std::string& command) {
@@ -398,20 +470,8 @@ int cmd_fronts(const std::string& protocol, const std::string& out, int budget, 
   if (!prepare_output_directory(out, &error)) return fail(error);
   if (!header.empty() && !check_output_file(header, &error)) return fail(error);
   if (!merge_parts.empty()) {
-    nlohmann::json merged, points = nlohmann::json::array();
-    for (const std::string& p : merge_parts) {
-      nlohmann::json j;
-      JsonFileError file_error;
-      if (!load_json_file(p, &j, &file_error, /*comments=*/false)) return fail(file_error.message(p));
-      if (!j.is_object() || !j.contains("points") || !j["points"].is_array())
-        return fail(p + ": not a fronts.json: needs the array \"points\"");
-      nlohmann::json h = j;
-      h.erase("points");
-      h.erase("shard");
-      if (merged.is_null()) merged = h;
-      else if (h != merged) return fail(p + ": not a shard of the same fronts run as " + merge_parts.front());
-      for (const nlohmann::json& pt : j["points"]) points.push_back(pt);
-    }
+    nlohmann::json merged, points;
+    if (!read_shards(merge_parts, "fronts.json", "points", {"shard"}, &merged, &points, &error)) return fail(error);
     std::stable_sort(points.begin(), points.end(), [](const nlohmann::json& a, const nlohmann::json& b) {
       return a["job"].get<int>() < b["job"].get<int>();
     });
@@ -446,6 +506,152 @@ int cmd_fronts(const std::string& protocol, const std::string& out, int budget, 
     if (!write_json(fs::path(out) / "fronts.json", record, &error)) return fail(error);
   }
   return finish_fronts(out, record, count == 1 ? header : "", command);
+}
+
+/// The suite's summary and tables from its records: suite.json (records and summary), suite.md.
+int finish_suite(const std::string& out, nlohmann::json record) {
+  std::vector<std::string> flights = record["flights"].get<std::vector<std::string>>();
+  std::vector<std::string> sets = record["sets"].get<std::vector<std::string>>();
+  std::vector<std::string> compared;
+  for (const std::string& id : sets)
+    if (id.size() > 9 && id.compare(id.size() - 9, 9, "/balanced") == 0) compared.push_back(id);
+  record["summary"] = suite_summary(record["runs"], flights, sets, compared);
+  std::string md = "Protocol v" + std::to_string(record["protocol"].get<int>()) + " evaluation suite (docs/protocol.md). " +
+                   "Per flight and gain set: divergences of the seeds [95 % Clopper–Pearson], and over the seeds " +
+                   "that fly the mean RMSe (paper's sum), effort E and time on a servo rate limit.\n\n";
+  md += "| set |";
+  std::string rule = "|---|";
+  for (const std::string& f : flights) md += " " + f + " |", rule += "---|";
+  md += "\n" + rule + "\n";
+  for (const std::string& id : sets) {
+    md += "| " + id + " |";
+    for (const nlohmann::json& fj : record["summary"]["flights"]) {
+      const nlohmann::json& c = fj["sets"][id];
+      const int d = c["diverged"].get<int>(), n = c["runs"].get<int>();
+      md += c.contains("rmse_mean") ? fmt(" %.3f", c["rmse_mean"].get<double>()) + fmt(" (E %.2f)", c["effort_mean"].get<double>())
+                                    : std::string(" -");
+      if (d > 0) md += " " + std::to_string(d) + "/" + std::to_string(n) + " div";
+      md += " |";
+    }
+    md += "\n";
+  }
+  md += "\nPaired comparisons of the `balanced` presets per flight (A − B over the seeds both fly, 95 % intervals; "
+        "the outcome for A):\n\n| flight | A | B | RMSe A − B | effort A − B | only A / only B flew | outcome |\n"
+        "|---|---|---|---|---|---|---|\n";
+  for (const nlohmann::json& fj : record["summary"]["flights"])
+    for (const nlohmann::json& p : fj["pairs"]) {
+      const auto iv = [](const nlohmann::json& x, const char* f) {
+        return !x["defined"].get<bool>() ? std::string("-")
+                                         : fmt(f, x["mean"].get<double>()) + " [" + fmt(f, x["lo"].get<double>()) + ", " +
+                                               fmt(f, x["hi"].get<double>()) + "]";
+      };
+      md += "| " + fj["flight"].get<std::string>() + " | " + p["a"].get<std::string>() + " | " + p["b"].get<std::string>() +
+            " | " + iv(p["rmse_diff"], "%+.4f") + " | " + iv(p["effort_diff"], "%+.3f") + " | " +
+            std::to_string(p["a_only_survived"].get<int>()) + " / " + std::to_string(p["b_only_survived"].get<int>()) +
+            " | " + p["outcome"].get<std::string>() + " |\n";
+    }
+  md += "\nOver the suite, for A against B:\n\n| A vs B | wins | ties | trades | losses |\n|---|---|---|---|---|\n";
+  for (const nlohmann::json& t : record["summary"]["pairs"])
+    md += "| " + t["pair"].get<std::string>() + " | " + std::to_string(t["win"].get<int>()) + " | " +
+          std::to_string(t["tie"].get<int>()) + " | " + std::to_string(t["trade"].get<int>()) + " | " +
+          std::to_string(t["loss"].get<int>()) + " |\n";
+  std::string error;
+  if (!write_json(fs::path(out) / "suite.json", record, &error)) return fail(error);
+  if (!write_file(fs::path(out) / "suite.md", md, &error)) return fail(error);
+  // Plots: the fronts averaged over the suite's flights (mean over flights of each v1 preset's mean
+  // RMSe and effort, where it flies every seed of every flight), and the RMSe of the balanced presets
+  // per flight.
+  std::string gp = "set terminal pngcairo size 1000,700 noenhanced\nset grid\nset key top right\nset output '" +
+                   (fs::path(out) / "suite_fronts.png").string() +
+                   "'\nset title 'Fronts over the suite: mean over the flights of RMSe and effort (labels: w)'\n"
+                   "set xlabel 'effort E'\nset ylabel 'RMSe (paper sum)'\nset logscale xy\n";
+  std::string plot;
+  for (ControllerKind k : all_controllers()) {
+    std::vector<std::array<double, 3>> pts;
+    for (const double w : protocol_weights()) {
+      const std::string id = std::string(controller_name(k)) + "/" + front_preset_name(w);
+      double r = 0, e = 0;
+      bool all = true;
+      for (const nlohmann::json& fj : record["summary"]["flights"]) {
+        const nlohmann::json& c = fj["sets"][id];
+        if (c.is_null() || c["diverged"].get<int>() > 0) all = false;
+        else r += c["rmse_mean"].get<double>(), e += c["effort_mean"].get<double>();
+      }
+      const double n = static_cast<double>(flights.size());
+      if (all) pts.push_back({e / n, r / n, w});
+    }
+    if (pts.empty()) continue;
+    std::sort(pts.begin(), pts.end(), [](const auto& a, const auto& b) { return a[2] < b[2]; });
+    const fs::path data = fs::path(out) / (std::string("suite_front_") + controller_name(k) + ".dat");
+    const auto write = [&](std::ostream& o) {
+      for (const auto& p : pts) o << p[0] << " " << p[1] << " " << p[2] << "\n";
+    };
+    if (!write_file(data, write, &error)) return fail(error);
+    plot += (plot.empty() ? "plot " : ", ") + ("'" + data.string() + "' using 1:2 with linespoints lw 2 title '" +
+                                               controller_name(k) + "', '' using 1:2:3 with labels offset 1,1 notitle");
+  }
+  gp += plot + "\nunset logscale\nset output '" + (fs::path(out) / "suite_rmse.png").string() +
+        "'\nset title 'RMSe of the balanced presets per evaluation flight (mean of the seeds that fly)'\n"
+        "set style data histograms\nset style fill solid 0.8\nset logscale y\nset ylabel 'RMSe (paper sum)'\n"
+        "set xtics rotate by -30\nunset xlabel\n";
+  const fs::path bars = fs::path(out) / "suite_rmse.dat";
+  const auto write_bars = [&](std::ostream& o) {
+    for (const nlohmann::json& fj : record["summary"]["flights"]) {
+      o << fj["flight"].get<std::string>();
+      for (const std::string& id : compared) {
+        const nlohmann::json& c = fj["sets"][id];
+        o << " " << (c.contains("rmse_mean") ? c["rmse_mean"].get<double>() : std::nan(""));
+      }
+      o << "\n";
+    }
+  };
+  if (!write_file(bars, write_bars, &error)) return fail(error);
+  std::string cols;
+  for (std::size_t i = 0; i < compared.size(); ++i)
+    cols += (i ? ", '' " : "plot '" + bars.string() + "' ") + std::string("using ") + std::to_string(i + 2) +
+            (i ? "" : ":xtic(1)") + " title '" + compared[i] + "'";
+  gp += cols + "\n";
+  const fs::path script = fs::path(out) / "suite.gp";
+  if (!write_file(script, gp, &error)) return fail(error);
+  const bool plotted = !plot.empty() && !compared.empty() && run_gnuplot(script);
+  return print_output(md + "wrote " + out + "/suite.json, suite.md" + (plotted ? ", suite_fronts.png, suite_rmse.png" : "") +
+                      "\n");
+}
+
+int cmd_suite(const std::string& protocol, const std::string& out, int threads, const std::string& shard_text,
+              const std::vector<std::string>& merge_parts, long long seeds_from) {
+  std::string error;
+  if (!prepare_output_directory(out, &error)) return fail(error);
+  if (!merge_parts.empty()) {
+    nlohmann::json merged, runs;
+    if (!read_shards(merge_parts, "suite.json", "runs", {"summary", "shard"}, &merged, &runs, &error)) return fail(error);
+    merged["shard"] = "merged";
+    merged["runs"] = runs;
+    return finish_suite(out, merged);
+  }
+  int shard = 0, count = 1;
+  if (!shard_text.empty() && !parse_shard(shard_text, &shard, &count))
+    return fail("--shard: \"" + shard_text + "\" is not i/n with 0 <= i < n");
+  std::vector<ScenarioFile> flights;
+  if (!load_protocol_flights(protocol + "/evaluation", &flights, &error)) return fail(error);
+  if (seeds_from >= 0)  // fresh seeds (the guard): 20 from seeds_from on, for every flight
+    for (ScenarioFile& f : flights) {
+      f.scenario.seeds.clear();
+      for (int i = 0; i < 20; ++i) f.scenario.seeds.push_back(static_cast<std::uint64_t>(seeds_from + i));
+    }
+  const std::vector<ControllerSet> sets = margin_default_sets();
+  const auto start = std::chrono::steady_clock::now();
+  nlohmann::json runs;
+  if (!run_suite(flights, sets, threads, shard, count, &runs, &error)) return fail(error);
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  std::fprintf(stderr, "suite: %zu flights in %.1f s wall on %d threads\n", runs.size(), wall, threads);
+  nlohmann::json names = nlohmann::json::array(), ids = nlohmann::json::array();
+  for (const ScenarioFile& f : flights) names.push_back(f.name);
+  for (const ControllerSet& c : sets) ids.push_back(c.id());
+  nlohmann::json record = {{"protocol", kProtocolVersion}, {"flights", names}, {"sets", ids},
+                           {"seeds_from", seeds_from},     {"shard", std::to_string(shard) + "/" + std::to_string(count)},
+                           {"runs", runs}};
+  return finish_suite(out, record);
 }
 
 int cmd_campaign(const std::string& file, const std::string& out, int threads, const std::string& shard_text,
@@ -740,6 +946,18 @@ int main(int argc, char** argv) {
   fronts->add_option("--write-header", fronts_header, "write include/helicontrol/control/protocol_presets.hpp");
   fronts->add_flag("-v,--verbose", fronts_verbose, "print every evaluation");
 
+  std::string suite_out = "out/suite", suite_shard;
+  std::vector<std::string> suite_merge;
+  long long suite_seeds_from = -1;
+  CLI::App* suite = app.add_subcommand("suite", "the protocol's evaluation suite: every preset, every flight, 20 paired seeds (docs/protocol.md)");
+  suite->add_option("--out", suite_out, "output directory: suite.json, suite.md")->required();
+  suite->add_option("--protocol", fronts_protocol, "the protocol's folder (its evaluation/ flights)");
+  suite->add_option("--threads", threads, "worker threads")->check(CLI::Range(1, 64));
+  suite->add_option("--shard", suite_shard, "fly only items i, i+n, ... (i/n), then merge");
+  suite->add_option("--merge", suite_merge, "merge the suite.json of every shard instead of flying");
+  suite->add_option("--seeds-from", suite_seeds_from, "fly seeds N..N+19 on every flight instead of the files' (fresh seeds)")
+      ->check(CLI::Range(0LL, 1000000000LL));
+
   std::string margins_out = "out/margins", margins_latency, margins_sweeps = "delay,rate,effectiveness,estimate";
   std::vector<std::string> margin_sets;
   std::vector<long long> margin_seeds;
@@ -777,6 +995,7 @@ int main(int argc, char** argv) {
       return cmd_fronts(fronts_protocol, fronts_out, fronts_budget, threads, fronts_shard, fronts_merge, fronts_header,
                         fronts_verbose, command);
     }
+    if (*suite) return cmd_suite(fronts_protocol, suite_out, threads, suite_shard, suite_merge, suite_seeds_from);
     if (*margins)
       return cmd_margins(scenario, margins_out, margin_sets, margin_seeds, margins_latency, margins_sweeps, threads,
                          !no_plots);

@@ -68,6 +68,12 @@ helicontrol_add_test_binary(test_benchmark benchmark benchmark)
 if(TARGET test_benchmark)
   target_link_libraries(test_benchmark PRIVATE Threads::Threads)
 endif()
+# The evaluation suite's guard on fresh seeds (docs/protocol.md, "Guard"): minutes, so opt-in
+# (ctest -L protocol), never in the default run.
+helicontrol_add_test_binary(test_protocol protocol protocol)
+if(TARGET test_protocol)
+  target_link_libraries(test_protocol PRIVATE Threads::Threads)
+endif()
 
 add_subdirectory(package)
 # Google Benchmark timings and the other performance instruments (label "bench", never part of

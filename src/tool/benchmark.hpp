@@ -19,6 +19,7 @@
 #include "tool/nelder_mead.hpp"
 #include "tool/parallel.hpp"
 #include "tool/scenario_json.hpp"
+#include "tool/statistics.hpp"
 
 namespace helicontrol::tool {
 
@@ -59,6 +60,17 @@ inline double time_on_rate_limit(const std::vector<LogRow<double>>& rows, double
   std::int64_t n = 0;
   for (const LogRow<double>& r : rows) n += r.rate_limited != 0;
   return static_cast<double>(n) * T;
+}
+
+/// The slew scales of the protocol's effort: the class's servo rate limits (servo_class_defaults()).
+inline Vec4<double> effort_scales() { return PlantParameters<double>::servo_class_defaults().actuator_rate_limit; }
+
+/// The effort E = sum_i RMS(du_i/dt) / s_i over the applied inputs (docs/protocol.md, "Objective").
+inline double protocol_effort(const FlightMetrics<double>& m) {
+  const Vec4<double> s = effort_scales();
+  double e = 0;
+  for (int i = 0; i < 4; ++i) e += m.command_rate_rms[static_cast<std::size_t>(i)] / s(i);
+  return e;
 }
 
 /// One seed's outcome.
@@ -318,11 +330,31 @@ inline std::vector<std::pair<ControllerKind, std::string>> table1_sets() {
   return sets;
 }
 
-/// The paired comparisons reported: DI-ENMPC against each baseline, tuned against tuned, the
+/// Where a preset comes from (the table's "protocol" column, docs/protocol.md): the paper's
+/// gains, the first protocol's tunings and refinements, or protocol version 1's fronts.
+inline std::string preset_origin(const std::string& preset) {
+  if (preset == "paper" || preset == "paper-fixed") return "paper";
+  if (preset == "balanced" || preset.rfind("front-", 0) == 0) return "v1";
+  return "first protocol";
+}
+
+/// The rows of the benchmark table: every preset of every controller, the single DI-ENMPC
+/// refinements ("paper-fixed+hub" ...) left out (docs/protocol.md, "Gain sets").
+inline std::vector<std::pair<ControllerKind, std::string>> benchmark_sets() {
+  std::vector<std::pair<ControllerKind, std::string>> sets;
+  for (ControllerKind k : all_controllers())
+    for (const std::string& p : all_preset_names(k))
+      if (p.find('+') == std::string::npos) sets.emplace_back(k, p);
+  return sets;
+}
+
+/// The paired comparisons reported: the `balanced` presets against each other (the protocol's
+/// headline, where they exist), then the first protocol's: DI-ENMPC against each baseline, tuned against tuned, the
 /// printed gains against the printed gains, and tuned DI-ENMPC against the baselines' printed
 /// gains (which fly the benchmark better than their tuned ones: docs/results.md).
 inline std::vector<std::pair<std::string, std::string>> table1_comparisons() {
-  return {{"di-enmpc/tuned", "enmpc/tuned"},       {"di-enmpc/tuned", "dob-csmc/tuned"},
+  return {{"di-enmpc/balanced", "enmpc/balanced"}, {"di-enmpc/balanced", "dob-csmc/balanced"},
+          {"enmpc/balanced", "dob-csmc/balanced"}, {"di-enmpc/tuned", "enmpc/tuned"},       {"di-enmpc/tuned", "dob-csmc/tuned"},
           {"di-enmpc/paper-fixed", "enmpc/paper"}, {"di-enmpc/paper-fixed", "dob-csmc/paper"},
           {"di-enmpc/tuned", "enmpc/paper"},       {"di-enmpc/tuned", "dob-csmc/paper"}};
 }
@@ -359,11 +391,31 @@ inline nlohmann::json row_json(const Table1Row& row) {
   put("rate_b1s", [](const SeedResult& s) { return s.m.command_rate_rms[3]; });
   put("peak_tilt_rad", [](const SeedResult& s) { return s.m.peak_tilt_rad; });
   put("time_on_limit_s", [](const SeedResult& s) { return s.time_on_limit_s; });
+  put("effort", [](const SeedResult& s) { return protocol_effort(s.m); });
+  j["origin"] = preset_origin(row.gains);
+  // The protocol's figures (docs/protocol.md, "Evaluation"): the 95 % t interval of the mean RMSe
+  // and the mean effort over the seeds that did not diverge; the Clopper–Pearson interval of the
+  // divergences.
+  std::vector<double> flown, effort;
+  for (const SeedResult& s : row.seeds)
+    if (s.ok && !s.m.diverged) {
+      flown.push_back(s.m.rmse_total);
+      effort.push_back(protocol_effort(s.m));
+    }
+  const MeanInterval ci = mean_interval_95(flown);
+  j["rmse_flown"] = {{"n", ci.n}, {"mean", ci.n ? ci.mean : 0.0}, {"lo", ci.n > 1 ? ci.lo : 0.0},
+                     {"hi", ci.n > 1 ? ci.hi : 0.0}};
+  double e = 0;
+  for (double x : effort) e += x;
+  j["effort_flown_mean"] = effort.empty() ? 0.0 : e / static_cast<double>(effort.size());
+  const Proportion d = clopper_pearson_95(row.diverged, static_cast<int>(row.seeds.size()));
+  j["diverged_ci95"] = {d.lo, d.hi};
   nlohmann::json per = nlohmann::json::array();
   for (const SeedResult& s : row.seeds)
     per.push_back({{"seed", s.seed},
                    {"rmse_total", s.m.rmse_total},
                    {"rmse_total_excl", s.m.rmse_total_excl},
+                   {"effort", protocol_effort(s.m)},
                    {"diverged", s.m.diverged},
                    {"divergence_time_s", s.m.divergence_time_s}});
   j["per_seed"] = per;
@@ -400,23 +452,53 @@ inline nlohmann::json comparison_json(const Table1Row& ours, const Table1Row& ba
   return j;
 }
 
+/// The protocol's paired comparison of two rows seed by seed (docs/protocol.md, "Win, tie, loss"):
+/// the RMSe and effort differences ours − baseline with their 95 % intervals, and the outcome.
+inline nlohmann::json paired_json(const Table1Row& ours, const Table1Row& base) {
+  std::vector<PairedSeed> seeds;
+  for (std::size_t i = 0; i < ours.seeds.size() && i < base.seeds.size(); ++i) {
+    const SeedResult &a = ours.seeds[i], &b = base.seeds[i];
+    seeds.push_back({!a.ok || a.m.diverged, !b.ok || b.m.diverged, a.m.rmse_total, b.m.rmse_total,
+                     protocol_effort(a.m), protocol_effort(b.m)});
+  }
+  const PairComparison c = compare_pair(seeds);
+  const auto interval = [](const MeanInterval& m) {
+    const bool defined = m.n > 1 && std::isfinite(m.lo);
+    return nlohmann::json{{"n", m.n}, {"mean", m.n ? m.mean : 0.0}, {"lo", defined ? m.lo : 0.0},
+                          {"hi", defined ? m.hi : 0.0}, {"sign", m.sign()}};
+  };
+  return {{"rmse_diff", interval(c.rmse_diff)},
+          {"effort_diff", interval(c.effort_diff)},
+          {"ours_only_survived", c.a_only_survived},
+          {"baseline_only_survived", c.b_only_survived},
+          {"divergence_p", c.divergence_p},
+          {"outcome", outcome_name(c.outcome)}};
+}
+
 struct Table1 {
   std::vector<Table1Row> rows;
   nlohmann::json json;
 };
 
-/// Flies every set; keeps the first seed's log of the three "tuned" rows for plots.
-/// `latency_ticks`: the latency every controller is told (control/latency.hpp; 0: none, Table I).
+/// The preset whose logs the plots show: `balanced` where the protocol's presets exist.
+inline std::string plot_preset() {
+  ControllerParameters p;
+  return preset_parameters(ControllerKind::kDiEnmpc, "balanced", &p) ? "balanced" : "tuned";
+}
+
+/// Flies every set; keeps the first seed's log of the three plot_preset() rows for plots.
+/// `latency_ticks`: the latency every controller is told (control/latency.hpp); -1: each preset's
+/// own (Table I: 0 for the paper's and the first protocol's, 1 for protocol v1's).
 inline Table1 run_table1(const ScenarioFile& file, int threads, std::vector<FlightLog<double>>* plot_logs,
-                         int latency_ticks = 0) {
+                         int latency_ticks = -1) {
   Table1 t;
   const Scenario<double>& s = file.scenario;
-  for (const auto& set : table1_sets()) {
+  for (const auto& set : benchmark_sets()) {
     ControllerParameters p;
     preset_parameters(set.first, set.second, &p);
-    set_latency_ticks(&p, latency_ticks);
+    if (latency_ticks >= 0) set_latency_ticks(&p, latency_ticks);
     FlightLog<double>* keep = nullptr;
-    if (plot_logs && set.second == "tuned") {
+    if (plot_logs && set.second == plot_preset()) {
       plot_logs->emplace_back(s.ticks());
       keep = &plot_logs->back();
     }
@@ -438,7 +520,8 @@ inline Table1 run_table1(const ScenarioFile& file, int threads, std::vector<Flig
     comps.push_back({{"ours", c.first},
                      {"baseline", c.second},
                      {"improvement_percent", comparison_json(*a, *b, false)},
-                     {"improvement_percent_excl", comparison_json(*a, *b, true)}});
+                     {"improvement_percent_excl", comparison_json(*a, *b, true)},
+                     {"paired", paired_json(*a, *b)}});
   }
   t.json = {{"scenario", scenario_to_json(file)},
             {"rows", rows},
@@ -446,7 +529,7 @@ inline Table1 run_table1(const ScenarioFile& file, int threads, std::vector<Flig
             {"paper",
              {{"rmse_total", {{"enmpc", 0.4982}, {"dob-csmc", 0.4338}, {"di-enmpc", 0.3494}}},
               {"improvement_percent", {{"vs enmpc", 29.87}, {"vs dob-csmc", 19.46}}}}}};
-  if (latency_ticks > 0) t.json["latency_ticks"] = latency_ticks;
+  if (latency_ticks >= 0) t.json["latency_ticks"] = latency_ticks;
   return t;
 }
 
@@ -459,38 +542,49 @@ inline std::string fmt(const char* f, double a, double b = 0) {
 /// The table as Markdown (what `heli-sim table1` prints and docs/results.md embeds).
 inline std::string table1_markdown(const Table1& t) {
   std::string md;
-  md += "| controller | gains | RMSe (paper's sum) | RMSe excl. step | e_x | e_y | e_z | e_psi | "
-        "T_m rate (N/s) | T_t rate (N/s) | a1s rate (rad/s) | b1s rate (rad/s) | peak tilt (rad) | on limit (s) | "
-        "diverged |\n";
-  md += "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+  md += "| controller | gains | from | RMSe (paper's sum), mean [95 % CI] | RMSe excl. step | effort E | "
+        "a1s rate (rad/s) | peak tilt (rad) | on limit (s) | diverged [95 % CI] |\n";
+  md += "|---|---|---|---|---|---|---|---|---|---|\n";
   for (const nlohmann::json& r : t.json["rows"]) {
-    const auto ms = [&](const char* k, const char* f = "%.4f ± %.4f") {
-      return fmt(f, r[std::string(k) + "_mean"].get<double>(), r[std::string(k) + "_std"].get<double>());
-    };
     const auto m = [&](const char* k, const char* f = "%.4f") { return fmt(f, r[std::string(k) + "_mean"].get<double>()); };
-    const std::string mark = r["diverged_runs"].get<int>() > 0 ? "† " : "";
-    md += "| " + r["controller"].get<std::string>() + " | " + r["gains"].get<std::string>() + " | " + mark +
-          ms("rmse_total") + " | " + mark + ms("rmse_total_excl") + " | " + m("rmse_x") + " | " + m("rmse_y") +
-          " | " + m("rmse_z") + " | " + m("rmse_psi") + " | " + m("rate_T_m", "%.2f") + " | " + m("rate_T_t", "%.2f") +
-          " | " + m("rate_a1s", "%.3f") + " | " + m("rate_b1s", "%.3f") + " | " + m("peak_tilt_rad", "%.3f") +
-          " | " + m("time_on_limit_s", "%.2f") + " | " + std::to_string(r["diverged_runs"].get<int>()) + "/" +
-          std::to_string(r["seeds"].get<int>()) + " |\n";
+    const nlohmann::json& ci = r["rmse_flown"];
+    const int n = r["seeds"].get<int>(), d = r["diverged_runs"].get<int>();
+    std::string rmse = ci["n"].get<int>() == 0   ? std::string("-")
+                       : ci["n"].get<int>() == 1 ? fmt("%.4f", ci["mean"].get<double>())
+                                                 : fmt("%.4f [", ci["mean"].get<double>()) +
+                                                       fmt("%.4f, ", ci["lo"].get<double>()) + fmt("%.4f]", ci["hi"].get<double>());
+    if (d > 0 && ci["n"].get<int>() > 0) rmse += fmt(" (%g flown)", ci["n"].get<int>());
+    md += "| " + r["controller"].get<std::string>() + " | " + r["gains"].get<std::string>() + " | " +
+          r["origin"].get<std::string>() + " | " + rmse + " | " + (d > 0 ? std::string("-") : m("rmse_total_excl")) +
+          " | " + (ci["n"].get<int>() ? fmt("%.3f", r["effort_flown_mean"].get<double>()) : std::string("-")) + " | " +
+          m("rate_a1s", "%.2f") + " | " + m("peak_tilt_rad", "%.3f") + " | " + m("time_on_limit_s", "%.2f") + " | " +
+          std::to_string(d) + "/" + std::to_string(n) + fmt(" [%.2f, ", r["diverged_ci95"][0].get<double>()) +
+          fmt("%.2f]", r["diverged_ci95"][1].get<double>()) + " |\n";
   }
-  md += "\nMeans ± sample standard deviations over the seeds. Errors in m (e_psi in rad); rates are RMS of the "
-        "applied command's change per second; \"on limit\": time with a saturated command element at its bound. "
-        "† a run diverged: its figures cover the ticks before the divergence only.\n";
-  md += "\nPaired improvement of the paper's RMSe (100 (baseline − ours) / baseline, per seed, mean ± std; "
-        "positive: DI-ENMPC better):\n\n| DI-ENMPC gains | baseline | whole run | excl. step | paper |\n"
-        "|---|---|---|---|---|\n";
+  md += "\nRMSe and effort E (docs/protocol.md, \"Objective\") over the seeds that did not diverge, with the 95 % t "
+        "interval of the mean; divergences with their Clopper–Pearson interval. \"from\": the paper's gains, the "
+        "first protocol's tuning, or protocol v1 (docs/protocol.md). The a1s rate, peak tilt and time on a limit "
+        "are means over every seed (a diverged run counts until it diverged).\n";
+  md += "\nPaired comparisons, seed by seed (docs/protocol.md, \"Win, tie, loss\"): the RMSe difference A − B and "
+        "the effort difference with their 95 % intervals over the seeds both fly; the paired improvement "
+        "100 (B − A) / B of the first protocol's table; the outcome for A:\n\n"
+        "| A | B | RMSe A − B [95 % CI] | effort A − B [95 % CI] | only A / only B flew | improvement | outcome | paper |\n"
+        "|---|---|---|---|---|---|---|---|\n";
   for (const nlohmann::json& c : t.json["comparisons"]) {
-    const auto cell = [&](const nlohmann::json& x) {
-      return x["mean"].is_null() ? std::string("n/a (a run diverged)")
-                                 : fmt("%+.2f %% ± %.2f", x["mean"].get<double>(), x["std"].get<double>());
+    const nlohmann::json& p = c["paired"];
+    const auto iv = [](const nlohmann::json& x, const char* f) {
+      return x["n"].get<int>() < 2 ? std::string("-")
+                                   : fmt(f, x["mean"].get<double>()) + " [" + fmt(f, x["lo"].get<double>()) + ", " +
+                                         fmt(f, x["hi"].get<double>()) + "]";
     };
-    const std::string base = c["baseline"].get<std::string>();
-    const std::string paper = base.rfind("enmpc", 0) == 0 ? "+29.87 %" : "+19.46 %";
-    md += "| " + c["ours"].get<std::string>() + " | " + base + " | " + cell(c["improvement_percent"]) + " | " +
-          cell(c["improvement_percent_excl"]) + " | " + paper + " |\n";
+    const nlohmann::json& x = c["improvement_percent"];
+    const std::string base = c["baseline"].get<std::string>(), ours = c["ours"].get<std::string>();
+    const std::string paper = ours.rfind("di-enmpc", 0) != 0 ? "-" : base.rfind("enmpc", 0) == 0 ? "+29.87 %" : "+19.46 %";
+    md += "| " + ours + " | " + base + " | " + iv(p["rmse_diff"], "%+.4f") + " | " + iv(p["effort_diff"], "%+.3f") +
+          " | " + std::to_string(p["ours_only_survived"].get<int>()) + " / " +
+          std::to_string(p["baseline_only_survived"].get<int>()) + " | " +
+          (x["mean"].is_null() ? std::string("n/a") : fmt("%+.2f %%", x["mean"].get<double>())) + " | " +
+          p["outcome"].get<std::string>() + " | " + paper + " |\n";
   }
   return md;
 }

@@ -19,6 +19,7 @@
 #include "helicontrol/control/di_enmpc.hpp"
 #include "helicontrol/control/dob_csmc.hpp"
 #include "helicontrol/control/enmpc_dob.hpp"
+#include "helicontrol/control/protocol_presets.hpp"
 #include "helicontrol/control/refined_presets.hpp"
 #include "helicontrol/control/robust_presets.hpp"
 #include "helicontrol/control/tuned_presets.hpp"
@@ -197,6 +198,12 @@ inline std::vector<ControllerEntry> build_table() {
                   preset<di>("tuned", true, &tuned_di_enmpc_parameters<double>),
                   preset<di>("refined", false, [] { return refined_di_enmpc_parameters<double>(); }),
                   preset<di>("robust", false, &robust_di_enmpc_parameters<double>),
+                  // Benchmark protocol v1 (docs/protocol.md; protocol_presets.hpp, generated).
+                  preset<di>("balanced", false, &balanced_di_enmpc_parameters<double>),
+                  preset<di>("front-0", false, &front_0_di_enmpc_parameters<double>),
+                  preset<di>("front-0.03", false, &front_0_03_di_enmpc_parameters<double>),
+                  preset<di>("front-0.3", false, &front_0_3_di_enmpc_parameters<double>),
+                  preset<di>("front-1", false, &front_1_di_enmpc_parameters<double>),
                   preset<di>("paper-fixed+hub", false, refinement(Refinement::kHubStiffness)),
                   preset<di>("paper-fixed+servo", false, refinement(Refinement::kServoAwareEpsR)),
                   preset<di>("paper-fixed+tilt", false, refinement(Refinement::kTiltFromThrust)),
@@ -233,7 +240,12 @@ inline std::vector<ControllerEntry> build_table() {
   t[1].cpp_function = "enmpc_parameters";
   t[1].presets = {preset<en>("paper", true, &EnmpcDobParameters<double>::paper),
                   preset<en>("tuned", true, &tuned_enmpc_parameters<double>),
-                  preset<en>("robust", false, &robust_enmpc_parameters<double>)};
+                  preset<en>("robust", false, &robust_enmpc_parameters<double>),
+                  preset<en>("balanced", false, &balanced_enmpc_parameters<double>),
+                  preset<en>("front-0", false, &front_0_enmpc_parameters<double>),
+                  preset<en>("front-0.03", false, &front_0_03_enmpc_parameters<double>),
+                  preset<en>("front-0.3", false, &front_0_3_enmpc_parameters<double>),
+                  preset<en>("front-1", false, &front_1_enmpc_parameters<double>)};
   t[1].knobs = {
       En::field("H_t", "s", 0.2, 5.0, HELICONTROL_KNOB_AT(H_t)),
       En::field("H_r", "s", 0.02, 2.0, HELICONTROL_KNOB_AT(H_r)),
@@ -253,7 +265,12 @@ inline std::vector<ControllerEntry> build_table() {
   t[2].cpp_function = "dob_csmc_parameters";
   t[2].presets = {preset<dob>("paper", true, &DobCsmcParameters<double>::paper),
                   preset<dob>("tuned", true, &tuned_dob_csmc_parameters<double>),
-                  preset<dob>("robust", false, &robust_dob_csmc_parameters<double>)};
+                  preset<dob>("robust", false, &robust_dob_csmc_parameters<double>),
+                  preset<dob>("balanced", false, &balanced_dob_csmc_parameters<double>),
+                  preset<dob>("front-0", false, &front_0_dob_csmc_parameters<double>),
+                  preset<dob>("front-0.03", false, &front_0_03_dob_csmc_parameters<double>),
+                  preset<dob>("front-0.3", false, &front_0_3_dob_csmc_parameters<double>),
+                  preset<dob>("front-1", false, &front_1_dob_csmc_parameters<double>)};
   t[2].knobs = {
       Dob::field("lambda", "1/s", 0.1, 10.0, HELICONTROL_KNOB_AT(lambda)),
       Dob::field("c1", "1/s", 0.01, 50.0, HELICONTROL_KNOB_AT(c1)),

@@ -91,17 +91,6 @@ inline std::vector<TrainingRun> training_runs(const std::vector<ScenarioFile>& f
 
 // ---- objective ---------------------------------------------------------------------------------
 
-/// The slew scales of the effort: the class's servo rate limits (servo_class_defaults()).
-inline Vec4<double> effort_scales() { return PlantParameters<double>::servo_class_defaults().actuator_rate_limit; }
-
-/// E = sum_i RMS(du_i/dt) / s_i over the applied inputs (docs/protocol.md, "Objective").
-inline double protocol_effort(const FlightMetrics<double>& m) {
-  const Vec4<double> s = effort_scales();
-  double e = 0;
-  for (int i = 0; i < 4; ++i) e += m.command_rate_rms[static_cast<std::size_t>(i)] / s(i);
-  return e;
-}
-
 /// What the objective needs of one run.
 struct RunScore {
   bool ok = false;  ///< the controller was built and the run set up

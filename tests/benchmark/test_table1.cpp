@@ -1,15 +1,14 @@
-// The Table I benchmark as a regression guard (ctest -L benchmark): reruns the whole benchmark
-// (every controller and gain set, every seed of the built-in paper-benchmark scenario) and checks
-// it against the result recorded in docs/results/table1.json, which docs/results.md presents.
+// The Table I benchmark as a regression guard (ctest -L benchmark; docs/protocol.md, "Guard"),
+// against the record docs/results/table1.json (the protocol's Table I flight e01: the built-in
+// benchmark on seeds 1-20, every preset of every controller), which docs/results.md presents.
 //
-//  - every row recorded as flying every seed still flies every seed (no divergence), and a row
-//    recorded as diverging (the literal paper DI-ENMPC preset) still diverges;
-//  - every recorded mean RMSe (whole run and without the step transient) is reproduced within
-//    kRelativeTolerance;
-//  - the recorded ordering of the rows by mean RMSe holds for every pair whose recorded gap is
-//    larger than the tolerance.
-// If a change moves these numbers on purpose, regenerate the record with scripts/make_results.sh
-// and explain the change in docs/results.md; never edit the record by hand.
+// Statements that do not hinge on one noise sequence, checked on 20 fresh seeds (90001-90020):
+//  - every recorded paired RMSe difference whose 95 % interval excludes 0 keeps its sign;
+//  - every divergence count stays inside its recorded 95 % Clopper–Pearson interval.
+// And the record itself: seeds 1-5 of every row are flown again and reproduce the recorded
+// per-seed RMSe within kRelativeTolerance, and a row recorded as diverging there still diverges.
+// If a change moves these on purpose, regenerate the record with scripts/make_results.sh and say
+// why in docs/results.md; never edit the record by hand.
 #include <cmath>
 #include <fstream>
 #include <map>
@@ -23,6 +22,8 @@ namespace {
 
 using namespace helicontrol::tool;
 
+// The same code on the same machine reproduces the record exactly; the tolerance allows another
+// compiler or library to round differently within a flight.
 constexpr double kRelativeTolerance = 0.03;
 
 nlohmann::json recorded() {
@@ -31,13 +32,22 @@ nlohmann::json recorded() {
   return nlohmann::json::parse(in);
 }
 
-const Table1& measured() {
-  static const Table1 t = [] {
-    ScenarioFile f;
-    f.name = "paper-benchmark";
-    f.scenario = helicontrol::Scenario<double>::paper_benchmark();
-    return run_table1(f, 2, nullptr);
-  }();
+ScenarioFile builtin(std::uint64_t first_seed, int seeds) {
+  ScenarioFile f;
+  f.name = "paper-benchmark";
+  f.scenario = helicontrol::Scenario<double>::paper_benchmark();
+  f.scenario.seeds.clear();
+  for (int i = 0; i < seeds; ++i) f.scenario.seeds.push_back(first_seed + static_cast<std::uint64_t>(i));
+  return f;
+}
+
+const Table1& fresh() {
+  static const Table1 t = run_table1(builtin(90001, 20), 2, nullptr);
+  return t;
+}
+
+const Table1& replayed() {
+  static const Table1 t = run_table1(builtin(1, 5), 2, nullptr);
   return t;
 }
 
@@ -47,51 +57,58 @@ std::map<std::string, nlohmann::json> by_id(const nlohmann::json& rows) {
   return m;
 }
 
-TEST(Table1Benchmark, TheRecordedScenarioIsTheBuiltInOne) {
-  ScenarioFile f;
-  f.name = "paper-benchmark";
-  f.scenario = helicontrol::Scenario<double>::paper_benchmark();
+TEST(Table1Benchmark, TheRecordedScenarioIsTheBuiltInOneOnSeedsOneToTwenty) {
   nlohmann::json rec = recorded()["scenario"];
-  nlohmann::json now = scenario_to_json(f);
+  nlohmann::json now = scenario_to_json(builtin(1, 20));
   rec.erase("description");
   now.erase("description");
   EXPECT_EQ(rec, now);
+  EXPECT_EQ(recorded()["rows"].size(), benchmark_sets().size());  // a copy of the size: no dangling
 }
 
-TEST(Table1Benchmark, EveryRowFliesOrDivergesAsRecorded) {
-  const auto rec = by_id(recorded()["rows"]);
-  const auto now = by_id(measured().json["rows"]);
-  ASSERT_EQ(rec.size(), now.size());
-  for (const auto& [id, r] : rec) {
-    ASSERT_TRUE(now.count(id)) << id;
-    EXPECT_EQ(now.at(id)["diverged_runs"], r["diverged_runs"]) << id;
+TEST(Table1Benchmark, RecordedSignsHoldOnFreshSeeds) {
+  const auto now = by_id(fresh().json["rows"]);
+  int checked = 0;
+  const nlohmann::json rec = recorded();  // kept: a range over a temporary's member would dangle
+  for (const nlohmann::json& c : rec["comparisons"]) {
+    const int sign = c["paired"]["rmse_diff"]["sign"].get<int>();
+    if (sign == 0) continue;
+    const std::string a = c["ours"].get<std::string>(), b = c["baseline"].get<std::string>();
+    std::vector<PairedSeed> seeds;
+    const nlohmann::json &ra = now.at(a)["per_seed"], &rb = now.at(b)["per_seed"];
+    for (std::size_t i = 0; i < ra.size(); ++i)
+      seeds.push_back({ra[i]["diverged"].get<bool>(), rb[i]["diverged"].get<bool>(), ra[i]["rmse_total"].get<double>(),
+                       rb[i]["rmse_total"].get<double>(), ra[i]["effort"].get<double>(), rb[i]["effort"].get<double>()});
+    const PairComparison p = compare_pair(seeds);
+    ASSERT_GE(p.rmse_diff.n, 2) << a << " vs " << b << ": fewer than two fresh seeds fly both";
+    EXPECT_EQ(p.rmse_diff.mean > 0 ? 1 : -1, sign)
+        << a << " vs " << b << ": recorded " << c["paired"]["rmse_diff"].dump() << ", fresh mean " << p.rmse_diff.mean;
+    ++checked;
+  }
+  EXPECT_GT(checked, 0);
+}
+
+TEST(Table1Benchmark, DivergenceCountsStayInsideTheirRecordedIntervals) {
+  const auto now = by_id(fresh().json["rows"]);
+  for (const auto& [id, r] : by_id(recorded()["rows"])) {
+    const double k = now.at(id)["diverged_runs"].get<double>() / now.at(id)["seeds"].get<double>();
+    EXPECT_GE(k, r["diverged_ci95"][0].get<double>() - 1e-12) << id;
+    EXPECT_LE(k, r["diverged_ci95"][1].get<double>() + 1e-12) << id;
   }
 }
 
-TEST(Table1Benchmark, MeanRmseMatchesTheRecordWithinTolerance) {
-  const auto rec = by_id(recorded()["rows"]);
-  const auto now = by_id(measured().json["rows"]);
-  for (const auto& [id, r] : rec) {
-    if (r["diverged_runs"].get<int>() > 0) continue;  // the RMSe of a diverged run means little
-    for (const char* key : {"rmse_total_mean", "rmse_total_excl_mean"}) {
-      const double want = r[key].get<double>(), got = now.at(id)[key].get<double>();
-      EXPECT_NEAR(got, want, kRelativeTolerance * want) << id << " " << key;
+TEST(Table1Benchmark, TheRecordIsReproducedOnItsFirstFiveSeeds) {
+  const auto now = by_id(replayed().json["rows"]);
+  for (const auto& [id, r] : by_id(recorded()["rows"])) {
+    const nlohmann::json& want = r["per_seed"];
+    const nlohmann::json& got = now.at(id)["per_seed"];
+    for (std::size_t i = 0; i < 5; ++i) {
+      EXPECT_EQ(got[i]["diverged"], want[i]["diverged"]) << id << " seed " << want[i]["seed"];
+      if (want[i]["diverged"].get<bool>()) continue;  // the RMSe of a diverged run means little
+      const double w = want[i]["rmse_total"].get<double>();
+      EXPECT_NEAR(got[i]["rmse_total"].get<double>(), w, kRelativeTolerance * w) << id << " seed " << want[i]["seed"];
     }
   }
-}
-
-TEST(Table1Benchmark, TheRecordedOrderingHolds) {
-  const auto rec = by_id(recorded()["rows"]);
-  const auto now = by_id(measured().json["rows"]);
-  for (const auto& [a, ra] : rec)
-    for (const auto& [b, rb] : rec) {
-      if (ra["diverged_runs"].get<int>() > 0 || rb["diverged_runs"].get<int>() > 0) continue;
-      const double ya = ra["rmse_total_mean"].get<double>(), yb = rb["rmse_total_mean"].get<double>();
-      if (ya < yb * (1.0 - 2.0 * kRelativeTolerance)) {
-        EXPECT_LT(now.at(a)["rmse_total_mean"].get<double>(), now.at(b)["rmse_total_mean"].get<double>())
-            << a << " was recorded better than " << b;
-      }
-    }
 }
 
 }  // namespace

@@ -112,13 +112,15 @@ TEST(Margins, AThrustLimitedPlantIsNeverCountedAsConverged) {
 
 // docs/latency.md's promise: with every sensor channel d ticks late and the controller told d
 // (and its servo lags), every preset that flies the Table I flight without delay flies it with
-// d = 1, 2, 3. Seeds 11-15, not the benchmark's (scripts/margins.sh flies its whole delay grid on
-// those). "Flies" is the Table I rule: the run does not diverge.
+// d = 1, 2, 3. Seeds 11-13, not the benchmark's (scripts/margins.sh flies its whole delay grid on
+// seeds 1-5). "Flies" is the Table I rule: the run does not diverge. Of the protocol's presets
+// only `balanced` is flown here, to keep the default run short; the margins record has them all.
 TEST(LatencyCompensation, EveryPresetThatFliesTableIFliesOneToThreeTicksLateWhenTold) {
   Scenario<double> base = Scenario<double>::paper_benchmark();
-  base.seeds = {11, 12, 13, 14, 15};
+  base.seeds = {11, 12, 13};
   int flying = 0;
   for (const ControllerSet& set : margin_default_sets()) {
+    if (set.preset.rfind("front-", 0) == 0) continue;
     bool flies = true;
     for (const SeedResult& r : fly_set(base, set.params, 2)) {
       ASSERT_TRUE(r.ok) << r.error;
