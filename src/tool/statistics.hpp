@@ -222,6 +222,31 @@ inline double sign_test_p_two_sided(int k, int m) {
 
 /// The outcome of gain set A against gain set B on one flight (docs/protocol.md, Evaluation,
 /// "Win, tie, loss"). A trade is counted neither as a win nor as a loss.
+/// The two-sided Fisher exact test of k1 of n1 against k2 of n2 (docs/protocol.md, "Guard",
+/// version 2): the probability, under one common rate and the observed total m = k1 + k2, of a
+/// table at most as likely as the observed one. The hypergeometric terms
+/// P(x) = C(n1, x) C(n2, m - x) / C(n1 + n2, m) come from sums of logarithms (no lgamma, so the
+/// function is safe in several threads). Counts outside [0, n]: NaN.
+inline double fisher_exact_p_two_sided(int k1, int n1, int k2, int n2) {
+  if (n1 < 0 || n2 < 0 || k1 < 0 || k2 < 0 || k1 > n1 || k2 > n2) return std::numeric_limits<double>::quiet_NaN();
+  const auto log_factorial = [](int n) {
+    double s = 0;
+    for (int i = 2; i <= n; ++i) s += std::log(static_cast<double>(i));
+    return s;
+  };
+  const auto log_choose = [&](int n, int k) { return log_factorial(n) - log_factorial(k) - log_factorial(n - k); };
+  const int m = k1 + k2, lo = std::max(0, m - n2), hi = std::min(m, n1);
+  const double log_total = log_choose(n1 + n2, m);
+  const auto term = [&](int x) { return std::exp(log_choose(n1, x) + log_choose(n2, m - x) - log_total); };
+  const double observed = term(k1);
+  double p = 0;
+  for (int x = lo; x <= hi; ++x) {
+    const double t = term(x);
+    if (t <= observed * (1 + 1e-7)) p += t;  // the relative slack keeps ties of equal tables together
+  }
+  return std::min(1.0, p);
+}
+
 enum class PairOutcome { kWin, kTie, kTrade, kLoss };
 
 inline const char* outcome_name(PairOutcome o) {

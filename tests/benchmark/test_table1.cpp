@@ -4,7 +4,8 @@
 //
 // Statements that do not hinge on one noise sequence, checked on 20 fresh seeds (90001-90020):
 //  - every recorded paired RMSe difference whose 95 % interval excludes 0 keeps its sign;
-//  - every divergence count stays inside its recorded 95 % Clopper–Pearson interval.
+//  - every divergence count agrees with the recorded one (two-sided Fisher exact test, p >= 0.001;
+//    protocol version 2, docs/protocol.md "Guard").
 // And the record itself: seeds 1-5 of every row are flown again and reproduce the recorded
 // per-seed RMSe within kRelativeTolerance, and a row recorded as diverging there still diverges.
 // If a change moves these on purpose, regenerate the record with scripts/make_results.sh and say
@@ -88,12 +89,15 @@ TEST(Table1Benchmark, RecordedSignsHoldOnFreshSeeds) {
   EXPECT_GT(checked, 0);
 }
 
-TEST(Table1Benchmark, DivergenceCountsStayInsideTheirRecordedIntervals) {
+// Protocol version 2's rule (docs/protocol.md, "Guard"): the fresh count agrees with the recorded
+// one by the two-sided Fisher exact test, p >= 0.001 per count (26 counts: under 0.03 false
+// alarms expected per run).
+TEST(Table1Benchmark, DivergenceCountsAgreeWithTheRecord) {
   const auto now = by_id(fresh().json["rows"]);
   for (const auto& [id, r] : by_id(recorded()["rows"])) {
-    const double k = now.at(id)["diverged_runs"].get<double>() / now.at(id)["seeds"].get<double>();
-    EXPECT_GE(k, r["diverged_ci95"][0].get<double>() - 1e-12) << id;
-    EXPECT_LE(k, r["diverged_ci95"][1].get<double>() + 1e-12) << id;
+    const double p = fisher_exact_p_two_sided(r["diverged_runs"].get<int>(), r["seeds"].get<int>(),
+                                              now.at(id)["diverged_runs"].get<int>(), now.at(id)["seeds"].get<int>());
+    EXPECT_GE(p, 0.001) << id << ": recorded " << r["diverged_runs"] << ", fresh " << now.at(id)["diverged_runs"];
   }
 }
 

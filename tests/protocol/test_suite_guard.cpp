@@ -1,8 +1,9 @@
 // The evaluation suite's guard (docs/protocol.md, "Guard"), opt-in: ctest -L protocol. Flies the
 // whole suite (every evaluation flight, every preset) on 20 fresh seeds (90001-90020) and checks
 // the record docs/results/suite.json: every paired RMSe difference of the `balanced` presets whose
-// recorded 95 % interval excludes 0 keeps its sign, and every divergence count stays inside its
-// recorded Clopper–Pearson interval. About two and a half minutes of CPU.
+// recorded 95 % interval excludes 0 keeps its sign, and every divergence count agrees with the
+// recorded one (protocol version 2's guard: two-sided Fisher exact test, p >= 0.001 per count).
+// About two and a half minutes of CPU.
 #include <fstream>
 #include <string>
 
@@ -13,6 +14,10 @@
 namespace {
 
 using namespace helicontrol::tool;
+
+// Per count; with about 260 counts in the suite, most of them 0 or 20 of 20 (p = 1 when the fresh
+// count repeats them), fewer than 0.26 false alarms are expected in a run.
+constexpr double kDivergenceP = 0.001;
 
 TEST(ProtocolSuite, RecordedSignsAndDivergenceBoundsHoldOnFreshSeeds) {
   std::ifstream in(std::string(HELICONTROL_SOURCE_DIR) + "/docs/results/suite.json");
@@ -43,9 +48,11 @@ TEST(ProtocolSuite, RecordedSignsAndDivergenceBoundsHoldOnFreshSeeds) {
     const nlohmann::json &r = rec["summary"]["flights"][f], &n = now["flights"][f];
     ASSERT_EQ(r["flight"], n["flight"]);
     for (auto it = r["sets"].begin(); it != r["sets"].end(); ++it) {
-      const double k = n["sets"][it.key()]["diverged"].get<double>() / n["sets"][it.key()]["runs"].get<double>();
-      EXPECT_GE(k, it.value()["diverged_lo"].get<double>() - 1e-12) << names[f] << " " << it.key();
-      EXPECT_LE(k, it.value()["diverged_hi"].get<double>() + 1e-12) << names[f] << " " << it.key();
+      const nlohmann::json& c = n["sets"][it.key()];
+      const double p = fisher_exact_p_two_sided(it.value()["diverged"].get<int>(), it.value()["runs"].get<int>(),
+                                                c["diverged"].get<int>(), c["runs"].get<int>());
+      EXPECT_GE(p, kDivergenceP) << names[f] << " " << it.key() << ": recorded " << it.value()["diverged"] << ", fresh "
+                                 << c["diverged"] << " of " << c["runs"];
     }
     for (std::size_t p = 0; p < r["pairs"].size(); ++p) {
       const nlohmann::json &rp = r["pairs"][p], &np = n["pairs"][p];

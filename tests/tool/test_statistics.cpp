@@ -320,3 +320,22 @@ TEST(StatisticsComparePair, OutcomeNames) {
 }
 
 }  // namespace
+
+namespace {
+
+// The two-sided Fisher exact test against hypergeometric sums written out by hand.
+TEST(StatisticsFisherExact, MatchesHandSums) {
+  using helicontrol::tool::fisher_exact_p_two_sided;
+  // 2 of 20 against 0 of 20: m = 2, P(0) = P(2) = C(20,2)/C(40,2) = 190/780, P(1) = 400/780; the
+  // tables at most as likely as x = 2 are x = 0 and 2.
+  EXPECT_NEAR(fisher_exact_p_two_sided(2, 20, 0, 20), 380.0 / 780.0, 1e-12);
+  // Fisher's tea tasting: 3 of 4 against 1 of 4, m = 4: P(1) = P(3) = 16/70, P(0) = P(4) = 1/70.
+  EXPECT_NEAR(fisher_exact_p_two_sided(3, 4, 1, 4), 34.0 / 70.0, 1e-12);
+  // 0 of 20 against 10 of 20: m = 10, P(0) = P(10) = C(20,10)/C(40,10) = 184756/847660528.
+  EXPECT_NEAR(fisher_exact_p_two_sided(0, 20, 10, 20), 2.0 * 184756.0 / 847660528.0, 1e-15);
+  EXPECT_DOUBLE_EQ(fisher_exact_p_two_sided(0, 20, 0, 20), 1.0);
+  EXPECT_DOUBLE_EQ(fisher_exact_p_two_sided(20, 20, 20, 20), 1.0);
+  EXPECT_TRUE(std::isnan(fisher_exact_p_two_sided(21, 20, 0, 20)));
+}
+
+}  // namespace
