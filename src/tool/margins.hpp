@@ -425,17 +425,15 @@ inline bool margins_plot_files(const std::filesystem::path& dir, const nlohmann:
   return write_file(*script, gp, error);
 }
 
-/// Every preset of every controller except the single refinements ("paper-fixed+hub" ...):
-/// the default sets of `heli-sim margins`.
+/// The default sets of `heli-sim margins` and the suite: every row of the benchmark table
+/// (benchmark_sets(): every preset but the single DI-ENMPC refinements).
 inline std::vector<ControllerSet> margin_default_sets() {
   std::vector<ControllerSet> v;
-  for (ControllerKind k : all_controllers())
-    for (const std::string& p : all_preset_names(k)) {
-      if (p.find('+') != std::string::npos) continue;
-      ControllerSet c{k, p, {}};
-      preset_parameters(k, p, &c.params);
-      v.push_back(c);
-    }
+  for (const auto& [k, p] : benchmark_sets()) {
+    ControllerSet c{k, p, {}};
+    preset_parameters(k, p, &c.params);
+    v.push_back(c);
+  }
   return v;
 }
 
