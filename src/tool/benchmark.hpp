@@ -37,29 +37,55 @@ inline InputBox4 input_box(const ControllerParameters& p) {
   return b;
 }
 
-/// Time (s) during which some element of the saturated command sits on its limit (within 1e-9
-/// of the limit's magnitude). The same rule for every controller: DI-ENMPC keeps its DI state
-/// inside the box, so "commanded != saturated" would never count its saturation.
-inline double time_on_limit(const std::vector<LogRow<double>>& rows, const InputBox4& box, double T) {
-  std::int64_t n = 0;
-  for (const LogRow<double>& r : rows) {
+/// Row sink (sim/flight_log.hpp) counting the ticks on which some element of the saturated
+/// command sits on its limit (within 1e-9 of the limit's magnitude). The same rule for every
+/// controller: DI-ENMPC keeps its DI state inside the box, so "commanded != saturated" would
+/// never count its saturation.
+class OnLimitCounter {
+ public:
+  explicit OnLimitCounter(const InputBox4& box) : box_(box) {}
+  void begin(const Controller<double>& /*c*/) noexcept { ticks_ = 0; }
+  void record(const LogRow<double>& r) noexcept {
     bool on = false;
     for (int i = 0; i < 4; ++i) {
       const double u = r.command.saturated(i);
-      const double tol = 1e-9 * std::max(1.0, std::abs(box.hi(i)));
-      on = on || u <= box.lo(i) + tol || u >= box.hi(i) - tol;
+      const double tol = 1e-9 * std::max(1.0, std::abs(box_.hi(i)));
+      on = on || u <= box_.lo(i) + tol || u >= box_.hi(i) - tol;
     }
-    if (on) ++n;
+    if (on) ++ticks_;
   }
-  return static_cast<double>(n) * T;
+  /// The time on a limit, s, for the control period T.
+  double seconds(double T) const { return static_cast<double>(ticks_) * T; }
+
+ private:
+  InputBox4 box_;
+  std::int64_t ticks_ = 0;
+};
+
+/// Row sink counting the ticks on which some actuator of the plant sits on its rate limit (the
+/// log's rate_limited column, docs/simulation.md; none without servo rate limits).
+class RateLimitCounter {
+ public:
+  void begin(const Controller<double>& /*c*/) noexcept { ticks_ = 0; }
+  void record(const LogRow<double>& r) noexcept { ticks_ += r.rate_limited != 0; }
+  double seconds(double T) const { return static_cast<double>(ticks_) * T; }
+
+ private:
+  std::int64_t ticks_ = 0;
+};
+
+/// Time (s) on a limit of stored rows (OnLimitCounter over them).
+inline double time_on_limit(const std::vector<LogRow<double>>& rows, const InputBox4& box, double T) {
+  OnLimitCounter n(box);
+  for (const LogRow<double>& r : rows) n.record(r);
+  return n.seconds(T);
 }
 
-/// Time (s) during which some actuator of the plant sits on its rate limit (the log's
-/// rate_limited column, docs/simulation.md; 0 without servo rate limits).
+/// Time (s) on a rate limit of stored rows (RateLimitCounter over them).
 inline double time_on_rate_limit(const std::vector<LogRow<double>>& rows, double T) {
-  std::int64_t n = 0;
-  for (const LogRow<double>& r : rows) n += r.rate_limited != 0;
-  return static_cast<double>(n) * T;
+  RateLimitCounter n;
+  for (const LogRow<double>& r : rows) n.record(r);
+  return n.seconds(T);
 }
 
 /// The slew scales of the protocol's effort: the class's servo rate limits (servo_class_defaults()).
@@ -100,17 +126,20 @@ inline std::vector<SeedResult> fly_set(const Scenario<double>& scenario, const C
       r.error = e.message();
       return;
     }
-    FlightLog<double> own(kept_log && i == keep_log_index ? 0 : scenario.ticks());
-    FlightLog<double>* log = kept_log && i == keep_log_index ? kept_log : &own;
-    auto run = fly_scenario(scenario, r.seed, *c, log);
+    // Scored online; only the kept seed's rows are stored.
+    OnLimitCounter on_limit(box);
+    RateLimitCounter on_rate;
+    OptionalLog<double> log(kept_log && i == keep_log_index ? kept_log : nullptr);
+    RowTee<OnLimitCounter, RateLimitCounter, OptionalLog<double>> rows(on_limit, on_rate, log);
+    auto run = fly_scenario(scenario, r.seed, *c, rows);
     if (!run.ok()) {
       r.error = run.error().message();
       return;
     }
     r.ok = true;
     r.m = run->metrics;
-    r.time_on_limit_s = time_on_limit(log->rows(), box, scenario.control_period);
-    r.time_on_rate_limit_s = time_on_rate_limit(log->rows(), scenario.control_period);
+    r.time_on_limit_s = on_limit.seconds(scenario.control_period);
+    r.time_on_rate_limit_s = on_rate.seconds(scenario.control_period);
     r.ticks_fraction = static_cast<double>(run->run.ticks_run) / static_cast<double>(scenario.ticks());
   });
   return out;

@@ -153,25 +153,6 @@ inline bool load_campaign_file(const std::string& path, CampaignFile* out, JsonE
 
 // ---- running ---------------------------------------------------------------------------------
 
-/// One flight log per worker, each on its own heap block (no two workers write the same cache
-/// line), reused from run to run: after a worker's first run its log's pages are mapped and a
-/// run allocates nothing for its log.
-class WorkerLogs {
- public:
-  WorkerLogs(int workers, std::int64_t capacity_ticks) {
-    for (int w = 0; w < workers; ++w) logs_.push_back(std::make_unique<FlightLog<double>>(capacity_ticks));
-  }
-  /// Worker w's log, with room for at least `ticks` rows (replaced by a larger one if needed).
-  FlightLog<double>* get(int worker, std::int64_t ticks) {
-    std::unique_ptr<FlightLog<double>>& log = logs_[static_cast<std::size_t>(worker)];
-    if (log->capacity() < ticks) log = std::make_unique<FlightLog<double>>(ticks);
-    return log.get();
-  }
-
- private:
-  std::vector<std::unique_ptr<FlightLog<double>>> logs_;
-};
-
 /// A progress bar on a terminal (stderr), nothing otherwise.
 class Progress {
  public:
@@ -201,15 +182,15 @@ struct RunOutcome {
   std::int64_t controller_faults = 0;
 };
 
-inline RunOutcome fly_one(const Scenario<double>& s, const ControllerParameters& params, const SuccessCriteria& ok,
-                          FlightLog<double>* log) {
+inline RunOutcome fly_one(const Scenario<double>& s, const ControllerParameters& params, const SuccessCriteria& ok) {
   RunOutcome o;
   ConfigError e;
   std::unique_ptr<Controller<double>> c = make_controller(params, &e);
   if (!c) return o;
-  auto run = fly_scenario(s, s.seeds.front(), *c, log);
+  EnvelopeAccumulator<double> envelope(s.window, ok.settle_time_s, s.control_period);  // scored online
+  auto run = fly_scenario(s, s.seeds.front(), *c, envelope);
   if (!run.ok()) return o;
-  const RunEnvelope env = run_envelope(log->rows(), s.window, ok.settle_time_s, s.control_period);
+  const RunEnvelope env = envelope.finish();
   o.diverged = run->run.diverged;
   o.controller_faults = run->run.controller_faults;
   o.rmse_total = run->metrics.rmse_total;
@@ -235,12 +216,10 @@ inline nlohmann::json run_campaign(const CampaignFile& f, int threads, int shard
   std::vector<nlohmann::json> records(indices.size());
   Progress progress(f.name, static_cast<int>(indices.size()));
   const int workers = std::max(1, std::min(threads, static_cast<int>(indices.size())));
-  WorkerLogs logs(workers, f.base.scenario.ticks());  // sampling never changes the duration
-  parallel_for_workers(static_cast<int>(indices.size()), workers, [&](int n, int worker) {
+  parallel_for_workers(static_cast<int>(indices.size()), workers, [&](int n, int /*worker*/) {
     const int i = indices[static_cast<std::size_t>(n)];
     SampledUncertainty<double> u;
     const Scenario<double> s = sample_scenario(f.base.scenario, f.distribution, f.seed, static_cast<std::uint64_t>(i), &u);
-    FlightLog<double>& log = *logs.get(worker, s.ticks());
     nlohmann::json rec = {{"index", i},
                           {"seed", s.seeds.front()},
                           {"drawn",
@@ -255,7 +234,7 @@ inline nlohmann::json run_campaign(const CampaignFile& f, int threads, int shard
                             {"gust_start_s", u.gust_start_s},
                             {"noise_scale", u.noise_scale},
                             {"bias_scale", u.bias_scale}}}};
-    for (const ControllerSet& c : f.controllers) rec["results"][c.id()] = outcome_json(fly_one(s, c.params, f.success, &log));
+    for (const ControllerSet& c : f.controllers) rec["results"][c.id()] = outcome_json(fly_one(s, c.params, f.success));
     records[static_cast<std::size_t>(n)] = rec;
     progress.tick();
   });
@@ -433,8 +412,7 @@ inline nlohmann::json run_roa(const std::vector<ControllerSet>& sets, int thread
     std::vector<RunOutcome> outcomes(static_cast<std::size_t>(cells));
     Progress progress("roa " + grid.name, cells);
     const int workers = std::max(1, std::min(threads, cells));
-    WorkerLogs logs(workers, roa_base().ticks());
-    parallel_for_workers(cells, workers, [&](int n, int worker) {
+    parallel_for_workers(cells, workers, [&](int n, int /*worker*/) {
       const int c = n / (nx * ny), ij = n % (nx * ny), i = ij % nx, j = ij / nx;
       Scenario<double> s = roa_base();
       grid.apply(grid.xs[static_cast<std::size_t>(i)], grid.ys[static_cast<std::size_t>(j)], &s);
@@ -442,7 +420,7 @@ inline nlohmann::json run_roa(const std::vector<ControllerSet>& sets, int thread
       ok.settle_time_s = grid.settle_time_s;
       ok.max_position_error_m = grid.tracking_tolerance_m;
       ok.max_tilt_rad = 1.45;
-      RunOutcome o = fly_one(s, sets[static_cast<std::size_t>(c)].params, ok, logs.get(worker, s.ticks()));
+      RunOutcome o = fly_one(s, sets[static_cast<std::size_t>(c)].params, ok);
       o.success = o.success && o.final_position_error_m < grid.final_tolerance_m;
       outcomes[static_cast<std::size_t>(n)] = o;
       progress.tick();

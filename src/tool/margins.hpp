@@ -159,7 +159,7 @@ struct MarginFlight {
 };
 
 inline MarginFlight fly_margin(const MarginPoint& p, const ControllerParameters& params, std::uint64_t seed,
-                               double final_tolerance_m, FlightLog<double>* log) {
+                               double final_tolerance_m) {
   MarginFlight f;
   f.told = latency_ticks(params);
   ConfigError e;
@@ -168,19 +168,23 @@ inline MarginFlight fly_margin(const MarginPoint& p, const ControllerParameters&
     f.error = e.message();
     return f;
   }
-  auto run = fly_scenario(p.scenario, seed, *c, log);
+  // Scored online (nothing stored): the envelope and the rate-limit time with the metrics.
+  EnvelopeAccumulator<double> envelope(p.scenario.window, 0.0, p.scenario.control_period);
+  RateLimitCounter on_rate;
+  RowTee<EnvelopeAccumulator<double>, RateLimitCounter> rows(envelope, on_rate);
+  auto run = fly_scenario(p.scenario, seed, *c, rows);
   if (!run.ok()) {
     f.error = run.error().message();
     return f;
   }
   f.ok = true;
-  const RunEnvelope env = run_envelope(log->rows(), p.scenario.window, 0.0, p.scenario.control_period);
+  const RunEnvelope env = envelope.finish();
   f.diverged = run->run.diverged;
   f.rmse_total = run->metrics.rmse_total;
   f.final_position_error_m = env.final_position_error_m;
   f.peak_tilt_rad = run->metrics.peak_tilt_rad;
   f.command_rate_rms = run->metrics.command_rate_rms;
-  f.time_on_rate_limit_s = time_on_rate_limit(log->rows(), p.scenario.control_period);
+  f.time_on_rate_limit_s = on_rate.seconds(p.scenario.control_period);
   f.converged = !f.diverged && std::isfinite(f.final_position_error_m) && f.final_position_error_m <= final_tolerance_m;
   return f;
 }
@@ -195,13 +199,11 @@ inline bool run_margins(const ScenarioFile& file, const MarginOptions& o, nlohma
   std::vector<MarginFlight> flights(static_cast<std::size_t>(total));
   Progress progress("margins", total);
   const int workers = std::max(1, std::min(o.threads, total));
-  WorkerLogs logs(workers, base.ticks());
-  parallel_for_workers(total, workers, [&](int n, int worker) {
+  parallel_for_workers(total, workers, [&](int n, int /*worker*/) {
     const std::size_t i = static_cast<std::size_t>(n);
     const MarginPoint& p = points[i / (n_sets * n_seeds)];
     const ControllerSet& set = o.sets[(i / n_seeds) % n_sets];
-    flights[i] = fly_margin(p, margin_parameters(set, p, o.compensation), base.seeds[i % n_seeds], o.final_tolerance_m,
-                            logs.get(worker, p.scenario.ticks()));
+    flights[i] = fly_margin(p, margin_parameters(set, p, o.compensation), base.seeds[i % n_seeds], o.final_tolerance_m);
     progress.tick();
   });
   for (const MarginFlight& f : flights)

@@ -99,23 +99,21 @@ struct RunScore {
   double rmse = 0, effort = 0, peak_tilt_rad = 0, time_on_limit_fraction = 0;
 };
 
-/// Flies every run of `runs` with `params` on `threads` threads (one log per worker).
+/// Flies every run of `runs` with `params` on `threads` threads, each scored online (no row is
+/// stored).
 inline std::vector<RunScore> fly_runs(const std::vector<TrainingRun>& runs, const ControllerParameters& params,
                                       int threads) {
   std::vector<RunScore> out(runs.size());
   const InputBox4 box = input_box(params);
-  std::int64_t longest = 1;
-  for (const TrainingRun& r : runs) longest = std::max(longest, r.scenario.ticks());
   const int workers = std::max(1, std::min(threads, static_cast<int>(runs.size())));
-  WorkerLogs logs(workers, longest);
-  parallel_for_workers(static_cast<int>(runs.size()), workers, [&](int i, int worker) {
+  parallel_for_workers(static_cast<int>(runs.size()), workers, [&](int i, int /*worker*/) {
     const TrainingRun& run = runs[static_cast<std::size_t>(i)];
     RunScore& s = out[static_cast<std::size_t>(i)];
     ConfigError e;
     std::unique_ptr<Controller<double>> c = make_controller(params, &e);
     if (!c) return;
-    FlightLog<double>* log = logs.get(worker, run.scenario.ticks());
-    auto flown = fly_scenario(run.scenario, run.scenario.seeds.front(), *c, log);
+    OnLimitCounter on_limit(box);
+    auto flown = fly_scenario(run.scenario, run.scenario.seeds.front(), *c, on_limit);
     if (!flown.ok()) return;
     s.ok = true;
     s.diverged = flown->run.diverged;
@@ -123,7 +121,7 @@ inline std::vector<RunScore> fly_runs(const std::vector<TrainingRun>& runs, cons
     s.rmse = flown->metrics.rmse_total;
     s.effort = protocol_effort(flown->metrics);
     s.peak_tilt_rad = flown->metrics.peak_tilt_rad;
-    s.time_on_limit_fraction = time_on_limit(log->rows(), box, run.scenario.control_period) / run.scenario.duration_s;
+    s.time_on_limit_fraction = on_limit.seconds(run.scenario.control_period) / run.scenario.duration_s;
   });
   return out;
 }

@@ -25,8 +25,7 @@ struct SuiteOutcome {
   double rmse = 0, effort = 0, time_on_limit_s = 0, time_on_rate_limit_s = 0, peak_tilt_rad = 0;
 };
 
-inline SuiteOutcome fly_suite_item(const Scenario<double>& s, std::uint64_t seed, const ControllerParameters& params,
-                                   FlightLog<double>* log) {
+inline SuiteOutcome fly_suite_item(const Scenario<double>& s, std::uint64_t seed, const ControllerParameters& params) {
   SuiteOutcome o;
   ConfigError e;
   std::unique_ptr<Controller<double>> c = make_controller(params, &e);
@@ -34,7 +33,10 @@ inline SuiteOutcome fly_suite_item(const Scenario<double>& s, std::uint64_t seed
     o.error = e.message();
     return o;
   }
-  auto run = fly_scenario(s, seed, *c, log);
+  OnLimitCounter on_limit(input_box(params));
+  RateLimitCounter on_rate;
+  RowTee<OnLimitCounter, RateLimitCounter> rows(on_limit, on_rate);  // scored online, nothing stored
+  auto run = fly_scenario(s, seed, *c, rows);
   if (!run.ok()) {
     o.error = run.error().message();
     return o;
@@ -44,8 +46,8 @@ inline SuiteOutcome fly_suite_item(const Scenario<double>& s, std::uint64_t seed
   o.rmse = run->metrics.rmse_total;
   o.effort = protocol_effort(run->metrics);
   o.peak_tilt_rad = run->metrics.peak_tilt_rad;
-  o.time_on_limit_s = time_on_limit(log->rows(), input_box(params), s.control_period);
-  o.time_on_rate_limit_s = time_on_rate_limit(log->rows(), s.control_period);
+  o.time_on_limit_s = on_limit.seconds(s.control_period);
+  o.time_on_rate_limit_s = on_rate.seconds(s.control_period);
   return o;
 }
 
@@ -63,15 +65,12 @@ inline bool run_suite(const std::vector<ScenarioFile>& flights, const std::vecto
       for (std::size_t s = 0; s < flights[f].scenario.seeds.size(); ++s, ++index)
         if (static_cast<int>(index % static_cast<std::size_t>(count)) == shard) items.push_back({f, c, s});
   std::vector<SuiteOutcome> out(items.size());
-  std::int64_t longest = 1;
-  for (const ScenarioFile& f : flights) longest = std::max(longest, f.scenario.ticks());
   const int workers = std::max(1, std::min(threads, static_cast<int>(items.size())));
-  WorkerLogs logs(workers, longest);
   Progress progress("suite", static_cast<int>(items.size()));
-  parallel_for_workers(static_cast<int>(items.size()), workers, [&](int n, int worker) {
+  parallel_for_workers(static_cast<int>(items.size()), workers, [&](int n, int /*worker*/) {
     const Item& it = items[static_cast<std::size_t>(n)];
     const Scenario<double>& s = flights[it.flight].scenario;
-    out[static_cast<std::size_t>(n)] = fly_suite_item(s, s.seeds[it.seed], sets[it.set].params, logs.get(worker, s.ticks()));
+    out[static_cast<std::size_t>(n)] = fly_suite_item(s, s.seeds[it.seed], sets[it.set].params);
     progress.tick();
   });
   *runs = nlohmann::json::array();

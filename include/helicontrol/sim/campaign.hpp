@@ -1,4 +1,5 @@
-// Flying a Scenario: one seed, one controller, one run, scored by compute_metrics (sim/metrics.hpp).
+// Flying a Scenario: one seed, one controller, one run, scored online by MetricsAccumulator
+// (sim/metrics.hpp) while the rows go to an optional sink.
 //
 // The start condition is the truth plant's own trim at reference(0) in the mean wind
 // (Simulator::trim_at), displaced by Scenario::start_offset and start_euler_offset. Every controller flying the same
@@ -19,12 +20,12 @@ template <typename S> struct ScenarioRun {
   bool trim_converged = false;  ///< the plant trim at the start converged
 };
 
-/// Flies `controller` through `scenario` with `seed`. `log` receives every row and must hold
-/// scenario.ticks() rows (FlightLog(scenario.ticks())); it is reused across runs without
-/// reallocating. Refuses an invalid scenario.
-template <typename S>
+/// Flies `controller` through `scenario` with `seed`, scored online (MetricsAccumulator), and
+/// hands every row to `sink` as well (a row sink of sim/flight_log.hpp: a FlightLog to keep the
+/// rows, counters of a tool, NoRows for nothing). Refuses an invalid scenario.
+template <typename S, typename Sink>
 Expected<ScenarioRun<S>> fly_scenario(const Scenario<S>& scenario, std::uint64_t seed, Controller<S>& controller,
-                                      FlightLog<S>* log) {
+                                      Sink& sink) {
   const ConfigError e = scenario.validate();
   if (!e.ok()) return e;
   auto sim = Simulator<S>::create(scenario.simulation_config(seed));
@@ -37,9 +38,22 @@ Expected<ScenarioRun<S>> fly_scenario(const Scenario<S>& scenario, std::uint64_t
   ScenarioRun<S> out;
   out.seed = seed;
   out.trim_converged = trim.converged;
-  out.run = sim->run(controller, reference, x0, log);
-  out.metrics = compute_metrics(log->rows(), out.run, scenario.control_period, scenario.window);
+  MetricsAccumulator<S> score(scenario.control_period, scenario.window);
+  RowTee<MetricsAccumulator<S>, Sink> rows(score, sink);
+  out.run = sim->run(controller, reference, x0, rows);
+  out.metrics = score.finish(out.run);
   return out;
+}
+
+/// The same with an optional log: `log` (nullptr: keep nothing) receives every row and must hold
+/// scenario.ticks() rows (FlightLog(scenario.ticks())); it is reused across runs without
+/// reallocating. The metrics are scored online either way (the same figures as compute_metrics
+/// of the log, bit for bit).
+template <typename S>
+Expected<ScenarioRun<S>> fly_scenario(const Scenario<S>& scenario, std::uint64_t seed, Controller<S>& controller,
+                                      FlightLog<S>* log) {
+  OptionalLog<S> rows(log);
+  return fly_scenario(scenario, seed, controller, rows);
 }
 
 }  // namespace helicontrol

@@ -1,12 +1,20 @@
-// A preallocated log of a closed-loop run, exportable as CSV with a header row.
+// The rows of a closed-loop run and what receives them: a preallocated log exportable as CSV with
+// a header row (FlightLog), nothing (NoRows), or several receivers in turn (RowTee).
 //
-// Memory is reserved once at construction for a given number of ticks; recording a row never
-// allocates, and a full log drops further rows (counted) instead of growing. The log only reads
-// what the simulator hands it, so it cannot change the run.
+// A row sink is any object with
+//   void begin(const Controller<S>& c)   a run starts (c is the controller that flies it)
+//   void record(const LogRow<S>& row)     row k of the run, in tick order
+// (Simulator::run hands every row of a run to one sink; sim/metrics.hpp's MetricsAccumulator
+// scores a run online that way). A sink only reads what the simulator hands it, so it cannot
+// change the run.
+//
+// FlightLog: memory is reserved once at construction for a given number of ticks; recording a row
+// never allocates, and a full log drops further rows (counted) instead of growing.
 #pragma once
 
 #include <cstdint>
 #include <ostream>
+#include <tuple>
 #include <vector>
 
 #include "helicontrol/sim/controller_interface.hpp"
@@ -31,9 +39,55 @@ template <typename S> struct LogRow {
   PlantInput<S> actuator_command = PlantInput<S>::Zero();
 };
 
+/// The row sink that keeps nothing: a run flown for its RunResult alone.
+template <typename S> struct NoRows {
+  void begin(const Controller<S>& /*controller*/) noexcept {}
+  void record(const LogRow<S>& /*row*/) noexcept {}
+};
+
+/// A row sink that hands every row to each of `sinks` in the order given (references: the tee
+/// owns none of them).
+template <typename... Sinks> class RowTee {
+ public:
+  explicit RowTee(Sinks&... sinks) noexcept : sinks_(sinks...) {}
+
+  template <typename S> void begin(const Controller<S>& c) noexcept {
+    std::apply([&](auto&... s) { (s.begin(c), ...); }, sinks_);
+  }
+  template <typename S> void record(const LogRow<S>& row) noexcept {
+    std::apply([&](auto&... s) { (s.record(row), ...); }, sinks_);
+  }
+
+ private:
+  std::tuple<Sinks&...> sinks_;
+};
+
+template <typename S> class FlightLog;
+
+/// A row sink that forwards to a FlightLog when there is one (nullptr: nothing is kept).
+template <typename S> class OptionalLog {
+ public:
+  explicit OptionalLog(FlightLog<S>* log) noexcept : log_(log) {}
+  void begin(const Controller<S>& c) noexcept {
+    if (log_) log_->begin(c);
+  }
+  void record(const LogRow<S>& row) noexcept {
+    if (log_) log_->record(row);
+  }
+
+ private:
+  FlightLog<S>* log_;
+};
+
 template <typename S> class FlightLog {
  public:
   explicit FlightLog(std::int64_t capacity_ticks) { rows_.reserve(static_cast<std::size_t>(capacity_ticks)); }
+
+  /// Row sink: a new run empties the log and names its controller.
+  void begin(const Controller<S>& c) noexcept {
+    clear();
+    describe(c);
+  }
 
   void clear() noexcept {
     rows_.clear();

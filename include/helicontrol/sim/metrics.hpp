@@ -1,4 +1,6 @@
-// Flight metrics of a logged closed-loop run (method.md §7) and the statistics of a paired comparison.
+// Flight metrics of a closed-loop run (method.md §7), scored online row by row (MetricsAccumulator,
+// a row sink of Simulator::run) or from a stored log (compute_metrics), and the statistics of a
+// paired comparison.
 //
 // Tracking errors are those of the TRUE plant state (LogRow::state) against the reference r_k
 // (LogRow::reference), never of the measurement:
@@ -86,19 +88,20 @@ struct SquaredErrorSums {
 
 }  // namespace detail
 
-/// Scores a logged run (FlightLog::rows()) with its RunResult; `control_period` is T in s.
-template <typename S>
-FlightMetrics<S> compute_metrics(const std::vector<LogRow<S>>& rows, const RunResult& run, S control_period,
-                                 const MetricsWindow& window) {
-  const double T = static_cast<double>(control_period);
-  FlightMetrics<S> m;
-  detail::SquaredErrorSums all, kept;
-  double rate_sum[4] = {0.0, 0.0, 0.0, 0.0};
-  std::int64_t rate_n = 0;
-  double min_tilt_cos = std::numeric_limits<double>::infinity();  // smallest cos(phi) cos(theta)
+/// Scores a run online, row by row, as the simulator hands the rows over (a row sink of
+/// Simulator::run, sim/simulator.hpp): the same figures as compute_metrics over the stored rows,
+/// bit for bit (compute_metrics is this accumulator fed from the log), without keeping a row.
+/// record() allocates nothing and does no I/O.
+template <typename S> class MetricsAccumulator {
+ public:
+  MetricsAccumulator(S control_period, const MetricsWindow& window)
+      : T_(static_cast<double>(control_period)), window_(window) {}
 
-  for (std::size_t k = 0; k < rows.size(); ++k) {
-    const LogRow<S>& row = rows[k];
+  /// A new run: forgets every row recorded so far.
+  void begin(const Controller<S>& /*controller*/) noexcept { *this = MetricsAccumulator(S(T_), window_); }
+
+  /// Adds row k of the run (rows in tick order).
+  void record(const LogRow<S>& row) noexcept {
     const PlantState<S>& x = row.state;
     const Reference<S>& r = row.reference;
 
@@ -109,57 +112,86 @@ FlightMetrics<S> compute_metrics(const std::vector<LogRow<S>>& rows, const RunRe
         static_cast<double>(x(PlantIndex::kPosition + 2)) - static_cast<double>(r.position(2)),
         wrap_angle(static_cast<double>(x(PlantIndex::kEuler + 2)) - static_cast<double>(r.yaw)),
     };
-    all.add(e);
-    if (!window.excludes(static_cast<double>(row.time))) kept.add(e);
+    all_.add(e);
+    if (!window_.excludes(static_cast<double>(row.time))) kept_.add(e);
 
-    // True tilt: its cosine here, the arc cosine once after the loop.
+    // True tilt: its cosine here, the arc cosine once in finish().
     const double c = std::cos(static_cast<double>(x(PlantIndex::kEuler + 0))) *
                      std::cos(static_cast<double>(x(PlantIndex::kEuler + 1)));
-    if (c < min_tilt_cos) min_tilt_cos = c;  // false for NaN, which the per-row maximum skipped too
+    if (c < min_tilt_cos_) min_tilt_cos_ = c;  // false for NaN, which the per-row maximum skipped too
 
     // Saturation.
     bool saturated = false;
     for (int i = 0; i < 4; ++i) saturated = saturated || (row.command.saturated(i) != row.command.commanded(i));
-    if (saturated) ++m.saturation_ticks;
+    if (saturated) ++saturation_ticks_;
 
     // Command rate between consecutive rows.
-    if (k > 0) {
-      const LogRow<S>& prev = rows[k - 1];
-      const std::int64_t dk = row.tick - prev.tick;
+    if (has_previous_) {
+      const std::int64_t dk = row.tick - previous_tick_;
       if (dk > 0) {
-        const double dt = static_cast<double>(dk) * T;
+        const double dt = static_cast<double>(dk) * T_;
         for (int i = 0; i < 4; ++i) {
           const double rate = (static_cast<double>(row.command.applied(i)) -
-                               static_cast<double>(prev.command.applied(i))) / dt;
-          rate_sum[i] += rate * rate;
+                               static_cast<double>(previous_applied_[i])) / dt;
+          rate_sum_[i] += rate * rate;
         }
-        ++rate_n;
+        ++rate_n_;
       }
     }
+    has_previous_ = true;
+    previous_tick_ = row.tick;
+    for (int i = 0; i < 4; ++i) previous_applied_[i] = row.command.applied(i);
   }
 
-  // max over the rows of acos(clamp(c)) is acos(clamp(min c)): acos is decreasing. No finite
-  // row leaves min_tilt_cos at +inf, which clamps to 1: a peak of 0, as before any row.
-  m.peak_tilt_rad = std::acos(min_tilt_cos > 1.0 ? 1.0 : (min_tilt_cos < -1.0 ? -1.0 : min_tilt_cos));
-  m.rmse_x = all.rms(0);
-  m.rmse_y = all.rms(1);
-  m.rmse_z = all.rms(2);
-  m.rmse_psi = all.rms(3);
-  m.rmse_total = m.rmse_x + m.rmse_y + m.rmse_z + m.rmse_psi;
-  m.rmse_x_excl = kept.rms(0);
-  m.rmse_y_excl = kept.rms(1);
-  m.rmse_z_excl = kept.rms(2);
-  m.rmse_psi_excl = kept.rms(3);
-  m.rmse_total_excl = m.rmse_x_excl + m.rmse_y_excl + m.rmse_z_excl + m.rmse_psi_excl;
-  for (int i = 0; i < 4; ++i)
-    m.command_rate_rms[static_cast<std::size_t>(i)] =
-        rate_n > 0 ? std::sqrt(rate_sum[i] / static_cast<double>(rate_n)) : 0.0;
-  m.saturation_time_s = static_cast<double>(m.saturation_ticks) * T;
-  m.diverged = run.diverged;
-  m.divergence_time_s = run.diverged ? static_cast<double>(run.divergence_tick) * T : -1.0;
-  m.ticks = all.n;
-  m.ticks_excl = kept.n;
-  return m;
+  /// The figures of the rows recorded so far, with the run's outcome.
+  FlightMetrics<S> finish(const RunResult& run) const {
+    FlightMetrics<S> m;
+    // max over the rows of acos(clamp(c)) is acos(clamp(min c)): acos is decreasing. No finite
+    // row leaves min_tilt_cos at +inf, which clamps to 1: a peak of 0, as before any row.
+    m.peak_tilt_rad = std::acos(min_tilt_cos_ > 1.0 ? 1.0 : (min_tilt_cos_ < -1.0 ? -1.0 : min_tilt_cos_));
+    m.rmse_x = all_.rms(0);
+    m.rmse_y = all_.rms(1);
+    m.rmse_z = all_.rms(2);
+    m.rmse_psi = all_.rms(3);
+    m.rmse_total = m.rmse_x + m.rmse_y + m.rmse_z + m.rmse_psi;
+    m.rmse_x_excl = kept_.rms(0);
+    m.rmse_y_excl = kept_.rms(1);
+    m.rmse_z_excl = kept_.rms(2);
+    m.rmse_psi_excl = kept_.rms(3);
+    m.rmse_total_excl = m.rmse_x_excl + m.rmse_y_excl + m.rmse_z_excl + m.rmse_psi_excl;
+    for (int i = 0; i < 4; ++i)
+      m.command_rate_rms[static_cast<std::size_t>(i)] =
+          rate_n_ > 0 ? std::sqrt(rate_sum_[i] / static_cast<double>(rate_n_)) : 0.0;
+    m.saturation_ticks = saturation_ticks_;
+    m.saturation_time_s = static_cast<double>(saturation_ticks_) * T_;
+    m.diverged = run.diverged;
+    m.divergence_time_s = run.diverged ? static_cast<double>(run.divergence_tick) * T_ : -1.0;
+    m.ticks = all_.n;
+    m.ticks_excl = kept_.n;
+    return m;
+  }
+
+ private:
+  double T_;
+  MetricsWindow window_;
+  detail::SquaredErrorSums all_, kept_;
+  double rate_sum_[4] = {0.0, 0.0, 0.0, 0.0};
+  std::int64_t rate_n_ = 0;
+  double min_tilt_cos_ = std::numeric_limits<double>::infinity();  // smallest cos(phi) cos(theta)
+  std::int64_t saturation_ticks_ = 0;
+  bool has_previous_ = false;
+  std::int64_t previous_tick_ = 0;
+  S previous_applied_[4] = {S(0), S(0), S(0), S(0)};
+};
+
+/// Scores a logged run (FlightLog::rows()) with its RunResult; `control_period` is T in s. The
+/// rows fed to a MetricsAccumulator in order: the figures a run scored online gets.
+template <typename S>
+FlightMetrics<S> compute_metrics(const std::vector<LogRow<S>>& rows, const RunResult& run, S control_period,
+                                 const MetricsWindow& window) {
+  MetricsAccumulator<S> acc(control_period, window);
+  for (const LogRow<S>& row : rows) acc.record(row);
+  return acc.finish(run);
 }
 
 /// Mean and sample standard deviation of a set of figures (e.g. one per seed).

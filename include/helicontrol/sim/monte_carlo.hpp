@@ -6,10 +6,14 @@
 // the same run is reproduced whatever the thread count, shard or order of execution.
 #pragma once
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <vector>
 
+#include "helicontrol/sim/flight_log.hpp"
+#include "helicontrol/sim/metrics.hpp"
 #include "helicontrol/sim/scenario.hpp"
 
 namespace helicontrol {
@@ -144,31 +148,80 @@ struct RunEnvelope {
   double final_position_error_m = 0;  ///< mean over the last 2 s
 };
 
-template <typename S>
-RunEnvelope run_envelope(const std::vector<LogRow<S>>& rows, const MetricsWindow& window, double settle_time_s,
-                         S control_period) {
-  RunEnvelope e;
-  double tail_sum = 0;
-  int tail_n = 0;
-  const double t_end = rows.empty() ? 0.0 : static_cast<double>(rows.back().time);
-  double min_tilt_cos = 1.0;  // smallest clamped cos(phi) cos(theta); 1: a tilt of 0
-  for (const LogRow<S>& r : rows) {
+/// Row sink that measures a run's RunEnvelope online (sim/flight_log.hpp): the same figures as
+/// run_envelope over the stored rows, bit for bit. It keeps the errors of the last 2 s (plus a
+/// row) in a ring allocated at construction, so record() allocates nothing.
+template <typename S> class EnvelopeAccumulator {
+ public:
+  EnvelopeAccumulator(const MetricsWindow& window, double settle_time_s, S control_period)
+      : window_(window), settle_time_s_(settle_time_s), T_(static_cast<double>(control_period)) {
+    // Rows within the tail (t > t_end - 2 - T/2, consecutive ticks T apart): at most 2/T + 1.5.
+    const double T = T_ > 0.0 ? T_ : 1.0;
+    tail_.resize(static_cast<std::size_t>(std::ceil(kTailSeconds / T)) + 2);
+  }
+
+  void begin(const Controller<S>& /*controller*/) noexcept {
+    envelope_ = RunEnvelope();
+    min_tilt_cos_ = 1.0;
+    count_ = 0;
+  }
+
+  void record(const LogRow<S>& r) noexcept {
     const double t = static_cast<double>(r.time);
     const Vec3<S> dp = r.state.template segment<3>(PlantIndex::kPosition) - r.reference.position;
     const double err = static_cast<double>(dp.norm());
     const double c = std::cos(static_cast<double>(r.state(PlantIndex::kEuler))) *
                      std::cos(static_cast<double>(r.state(PlantIndex::kEuler + 1)));
-    min_tilt_cos = std::min(min_tilt_cos, std::min(1.0, std::max(-1.0, c)));  // NaN clamps to -1
-    if (t >= settle_time_s && !window.excludes(t)) e.max_position_error_m = std::max(e.max_position_error_m, err);
-    if (t > t_end - 2.0 - 0.5 * static_cast<double>(control_period)) {
-      tail_sum += err;
-      ++tail_n;
-    }
+    min_tilt_cos_ = std::min(min_tilt_cos_, std::min(1.0, std::max(-1.0, c)));  // NaN clamps to -1
+    if (t >= settle_time_s_ && !window_.excludes(t))
+      envelope_.max_position_error_m = std::max(envelope_.max_position_error_m, err);
+    tail_[count_ % tail_.size()] = TailRow{t, err};
+    ++count_;
   }
-  // The largest per-row acos is the acos of the smallest clamped cosine (acos is decreasing).
-  e.max_tilt_rad = std::acos(min_tilt_cos);
-  e.final_position_error_m = tail_n > 0 ? tail_sum / tail_n : 0.0;
-  return e;
+
+  /// The envelope of the rows recorded so far.
+  RunEnvelope finish() const {
+    RunEnvelope e = envelope_;
+    // The largest per-row acos is the acos of the smallest clamped cosine (acos is decreasing).
+    e.max_tilt_rad = std::acos(min_tilt_cos_);
+    // Mean error over the rows of the last 2 s, summed oldest first.
+    const std::size_t n = tail_.size();
+    const std::size_t kept = count_ < n ? count_ : n;
+    const double t_end = count_ == 0 ? 0.0 : tail_[(count_ - 1) % n].t;
+    double tail_sum = 0;
+    int tail_n = 0;
+    for (std::size_t j = count_ - kept; j < count_; ++j) {
+      const TailRow& row = tail_[j % n];
+      if (row.t > t_end - kTailSeconds - 0.5 * T_) {
+        tail_sum += row.err;
+        ++tail_n;
+      }
+    }
+    e.final_position_error_m = tail_n > 0 ? tail_sum / tail_n : 0.0;
+    return e;
+  }
+
+ private:
+  static constexpr double kTailSeconds = 2.0;  ///< RunEnvelope::final_position_error_m's span
+  struct TailRow {
+    double t = 0, err = 0;
+  };
+  MetricsWindow window_;
+  double settle_time_s_;
+  double T_;
+  RunEnvelope envelope_;
+  double min_tilt_cos_ = 1.0;  // smallest clamped cos(phi) cos(theta); 1: a tilt of 0
+  std::vector<TailRow> tail_;
+  std::size_t count_ = 0;
+};
+
+/// RunEnvelope of stored rows: the rows fed to an EnvelopeAccumulator in order.
+template <typename S>
+RunEnvelope run_envelope(const std::vector<LogRow<S>>& rows, const MetricsWindow& window, double settle_time_s,
+                         S control_period) {
+  EnvelopeAccumulator<S> acc(window, settle_time_s, control_period);
+  for (const LogRow<S>& r : rows) acc.record(r);
+  return acc.finish();
 }
 
 }  // namespace helicontrol

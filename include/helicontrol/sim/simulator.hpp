@@ -25,7 +25,8 @@
 //                                               steps; delta = 0: a_k over the whole tick
 //                                               (the lag-scaled plant while an actuator-lag fault is on;
 //                                               the plant's servo model acts on a, sim/plant.hpp)
-//   log row k = (k, t_k, x(t_k), y_k, r_k, u_k, w_k, rate-limit bits, a_k)  log
+//   log row k = (k, t_k, x(t_k), y_k, r_k, u_k, w_k, rate-limit bits, a_k)  to the run's row sink
+//                                               (a FlightLog, an online scorer, or none)
 //   stop if x(t_k+1) is non-finite or outside the plant's tilt domain (diverged)
 //
 // The plant never owns the controller. All randomness comes from one run seed, split into one
@@ -36,6 +37,7 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <utility>
 
 #include "helicontrol/integrate/rk4.hpp"
 #include "helicontrol/sim/faults.hpp"
@@ -129,16 +131,23 @@ template <typename S> class Simulator {
   template <typename ReferenceFn>
   RunResult run(Controller<S>& controller, ReferenceFn&& reference, const PlantState<S>& x0,
                 FlightLog<S>* log = nullptr) {
+    if (log) return run(controller, std::forward<ReferenceFn>(reference), x0, *log);
+    NoRows<S> none;
+    return run(controller, std::forward<ReferenceFn>(reference), x0, none);
+  }
+
+  /// The same run, handing every row to `sink` (a row sink of sim/flight_log.hpp: a FlightLog, a
+  /// MetricsAccumulator that scores the run online, several of them in a RowTee, ...). The run
+  /// itself does not depend on the sink.
+  template <typename ReferenceFn, typename Sink>
+  RunResult run(Controller<S>& controller, ReferenceFn&& reference, const PlantState<S>& x0, Sink& sink) {
     Rng wind_rng = Rng::stream(config_.seed, RngStreams::kWind);
     Rng sensor_rng = Rng::stream(config_.seed, RngStreams::kSensors);
     Rng fault_rng = Rng::stream(config_.seed, RngStreams::kFaults);
     wind_.reset();
     sensors_.reset();
     faults_.reset();
-    if (log) {
-      log->clear();
-      log->describe(controller);
-    }
+    sink.begin(controller);
     const S T = config_.control_period;
     const S h = T / S(config_.substeps);
     PlantState<S> x = x0;
@@ -189,7 +198,7 @@ template <typename S> class Simulator {
       previous = u;
       row.actuator_command = u;
       row.rate_limited = rate_limited;
-      if (log) log->record(row);
+      sink.record(row);
       result.ticks_run = k + 1;
       if (!plant_.state_valid(x)) {
         result.diverged = true;
