@@ -7,6 +7,8 @@
 # by function, from the same two runs, with the calls per step of every function not inlined.
 # Also counts, the same way, one RK4 step of the truth plant (N steps) and one tick of the DI-ENMPC
 # 80 s flight (ticks 10000 to 20000 of it: sensors, reference, control, wind, 4 RK4 substeps).
+# Then profiles the whole tick (docs/performance/callgrind_tick.txt) and one evaluation of the
+# protocol's objective (docs/performance/callgrind_objective.txt), function by function.
 # Writes docs/performance/instructions.txt and docs/performance/callgrind_di_enmpc_{double,float}.txt.
 # Installs valgrind when missing.
 # Usage: scripts/callgrind.sh [build-dir] [N]
@@ -22,7 +24,7 @@ if git rev-parse --git-dir >/dev/null 2>&1 && ! git diff --quiet HEAD -- include
 
 bash scripts/install_deps.sh valgrind
 cmake -S . -B "$build" -DCMAKE_BUILD_TYPE=Release -DHELICONTROL_BUILD_BENCH=ON >/dev/null
-cmake --build "$build" -j "${JOBS:-1}" --target step_driver
+cmake --build "$build" -j "${JOBS:-1}" --target step_driver heli-sim
 driver=$build/tests/bench/step_driver
 work=$build/callgrind
 mkdir -p "$work" "$out"
@@ -85,9 +87,10 @@ call_counts() {
     /^calls=/ { split(substr($0, 7), c, " "); calls[callee] += c[1] }
     END { for (k in calls) { nm = (k in names) ? names[k] : k; printf "%d\t%s\n", calls[k], nm } }' "$1"
 }
-# Per-step difference of two "count<TAB>name" lists (2N run minus N run, over N).
+# Per-step difference of two "count<TAB>name" lists (2N run minus N run, over N; the divisor is
+# the third argument when given).
 per_step() {
-  awk -F'\t' -v n="$n" 'NR == FNR { a[$2] += $1; next } { b[$2] += $1 }
+  awk -F'\t' -v n="${3:-$n}" 'NR == FNR { a[$2] += $1; next } { b[$2] += $1 }
     END { for (k in b) { d = (b[k] - a[k]) / n; if (d >= 0.05) printf "%9.1f  %s\n", d, k } }' "$1" "$2" | sort -rn
 }
 for scalar in double float; do
@@ -111,4 +114,57 @@ for scalar in double float; do
   } >"$profile"
   echo "wrote $profile"
 done
+
+# Profile of one tick of the DI-ENMPC 80 s flight (ticks 10000 to 20000, the runs above), function
+# by function: where the whole tick's instructions go (sensors, reference, controller, wind, plant).
+short=$work/tick.double.10000.out
+long=$work/tick.double.20000.out
+self_costs "$short" >"$work/self.short.txt"
+self_costs "$long" >"$work/self.long.txt"
+call_counts "$short" >"$work/calls.short.txt"
+call_counts "$long" >"$work/calls.long.txt"
+profile=$out/callgrind_tick.txt
+{
+  echo "# One tick of the DI-ENMPC 80 s flight: per-function difference of the runs of 10000 and 20000 ticks, over 10000 (scripts/callgrind.sh)"
+  echo "# commit: $commit"
+  awk '$1 == "tick" { printf "# %.1f instructions per tick\n", $5 }' "$result"
+  echo
+  echo "## instructions per tick by function (self cost; inlined code counts in its caller)"
+  per_step "$work/self.short.txt" "$work/self.long.txt" 10000 | cut -c1-200
+  echo
+  echo "## calls per tick of each function that is not inlined"
+  per_step "$work/calls.short.txt" "$work/calls.long.txt" 10000 | cut -c1-200
+} >"$profile"
+echo "wrote $profile"
+
+# Profile of one evaluation of the protocol's objective (64 training runs; heli-sim objective at
+# DI-ENMPC balanced, w = 0.1, one thread): the difference of 1 and 2 evaluations. SKIP_PROTOCOL=1
+# skips it (a few minutes under callgrind).
+if [ "${SKIP_PROTOCOL:-0}" != 1 ]; then
+  for r in 1 2; do
+    valgrind --tool=callgrind --callgrind-out-file="$work/objective.$r.out" "$build/src/heli-sim" objective \
+      --set di-enmpc/balanced --repeat "$r" --threads 1 >"$work/objective.$r.txt" 2>"$work/valgrind.log"
+  done
+  i1=$(awk '/^(summary|totals):/ {print $2; exit}' "$work/objective.1.out")
+  i2=$(awk '/^(summary|totals):/ {print $2; exit}' "$work/objective.2.out")
+  self_costs "$work/objective.1.out" >"$work/self.short.txt"
+  self_costs "$work/objective.2.out" >"$work/self.long.txt"
+  call_counts "$work/objective.1.out" >"$work/calls.short.txt"
+  call_counts "$work/objective.2.out" >"$work/calls.long.txt"
+  profile=$out/callgrind_objective.txt
+  {
+    echo "# One evaluation of the protocol objective (heli-sim objective --set di-enmpc/balanced, 64 training runs, 1 thread):"
+    echo "# per-function difference of the runs of 2 and 1 evaluations (scripts/callgrind.sh)"
+    echo "# commit: $commit"
+    grep '^objective ' "$work/objective.1.txt" | sed 's/^/# /'
+    awk -v a="$i1" -v b="$i2" 'BEGIN { printf "# %.0f instructions per evaluation\n", b - a }'
+    echo
+    echo "## instructions per evaluation by function (self cost; inlined code counts in its caller)"
+    per_step "$work/self.short.txt" "$work/self.long.txt" 1 | awk '$1 >= 100000' | cut -c1-200
+    echo
+    echo "## calls per evaluation of each function that is not inlined"
+    per_step "$work/calls.short.txt" "$work/calls.long.txt" 1 | awk '$1 >= 1000' | cut -c1-200
+  } >"$profile"
+  echo "wrote $profile"
+fi
 echo "callgrind: wrote $result in $((SECONDS - start)) s"

@@ -3,9 +3,10 @@
 # campaign examples/campaigns/throughput_1000.json (1000 flights of 80 s: the Table I flight cut
 # at 80 s, 4 plant substeps per tick, wind, gusts and sensors on, DI-ENMPC tuned, one seed per
 # run) once per thread count, then checks that every thread count and a two-shard run merged
-# with `heli-sim merge` give the same records. Writes docs/performance/throughput.txt with the
-# flights' wall time and the process's CPU time (on a shared machine the wall time also counts
-# the time spent waiting for a core).
+# with `heli-sim merge` give the same records. Then times one evaluation of the protocol's
+# objective (heli-sim objective, each controller's balanced preset, 2 threads). Writes
+# docs/performance/throughput.txt with the flights' wall time and the process's CPU time (on a
+# shared machine the wall time also counts the time spent waiting for a core).
 # Usage: scripts/throughput.sh [build-dir] [runs]   (THREADS="1 2" by default; runs defaults to
 # the file's 1000; SKIP_BUILD=1 uses the heli-sim already in build-dir)
 set -euo pipefail
@@ -77,6 +78,14 @@ else
 fi
 python3 -c 'import json,sys; j=json.load(open(sys.argv[1])); r=j["summary"]["rows"][0]; print("outcome: %d runs, %d successes, %d diverged, RMSe median %.4f" % (r["runs"], r["successes"], r["diverged"], r["rmse_median"]))' \
   "$work/t$first/campaign.json" | tee -a "$report"
+
+# One evaluation of the protocol's objective (docs/protocol.md: the 64 training runs, each scored
+# online; src/tool/protocol.hpp's fly_runs) at each controller's balanced preset, w = 0.1, timed
+# over OBJECTIVE_REPEAT evaluations (10 by default) on 2 threads.
+echo "# the protocol objective: heli-sim objective --set C/balanced --repeat ${OBJECTIVE_REPEAT:-10} --threads 2" >>"$report"
+for set in di-enmpc/balanced enmpc/balanced dob-csmc/balanced; do
+  "$sim" objective --set "$set" --repeat "${OBJECTIVE_REPEAT:-10}" --threads 2 | grep '^objective ' | tee -a "$report"
+done
 cp "$report" "$out/throughput.txt"
 echo "throughput: wrote $out/throughput.txt"
 exit "${status:-0}"

@@ -15,6 +15,8 @@
 //   heli-sim fronts --merge PART.json... --out DIR [--write-header FILE]  (docs/protocol.md)
 //   heli-sim suite --out DIR [--protocol DIR] [--threads N] [--shard i/n] [--seeds-from N]
 //   heli-sim suite --merge PART.json... --out DIR          (the evaluation suite, docs/protocol.md)
+//   heli-sim objective --set CONTROLLER/PRESET... [--weight W] [--repeat N] [--protocol DIR] [--threads N]
+//                    (the protocol's objective J and its parts at a preset, and its cost)
 //   heli-sim margins --out DIR [--scenario FILE] [--set CONTROLLER/PRESET]... [--seeds N...]
 //                    [--latency-ticks N|matched] [--sweeps LIST] [--threads N] [--no-plots]
 //
@@ -461,6 +463,31 @@ int finish_fronts(const std::string& out, nlohmann::json record, const std::stri
       return fail(error);
   }
   return print_output(md + "wrote " + out + "/fronts.json, fronts.md" + (header.empty() ? "" : ", " + header) + "\n");
+}
+
+/// The protocol's objective J(p, w) and its parts at each set (docs/protocol.md, "Objective"),
+/// evaluated `repeat` times (the same value each time: the runs are seeded), with the wall time
+/// of one evaluation (scripts/throughput.sh records it).
+int cmd_objective(const std::string& protocol, const std::vector<std::string>& set_ids, double weight, int repeat,
+                  int threads) {
+  std::string error;
+  std::vector<ControllerSet> sets;
+  if (set_ids.empty()) return fail("--set: name at least one CONTROLLER/PRESET");
+  if (!parse_set_ids(set_ids, &sets, &error)) return fail("--set: " + error);
+  std::vector<ScenarioFile> flights;
+  if (!load_protocol_flights(protocol + "/training", &flights, &error)) return fail(error);
+  const std::vector<TrainingRun> runs = training_runs(flights);
+  for (const ControllerSet& set : sets) {
+    ObjectiveParts parts;
+    const auto start = std::chrono::steady_clock::now();
+    for (int r = 0; r < repeat; ++r) parts = protocol_objective(runs, fly_runs(runs, set.params, threads), weight);
+    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    std::printf("objective %s w %g: J %.6f (tracking %.6f, effort %.6f, penalty %.6f), %d of %zu runs diverged; "
+                "%d evaluations of %zu runs in %.3f s wall on %d threads: %.4f s per evaluation\n",
+                set.id().c_str(), weight, parts.J, parts.tracking, parts.effort, parts.penalty, parts.diverged,
+                runs.size(), repeat, runs.size(), wall, threads, wall / repeat);
+  }
+  return 0;
 }
 
 int cmd_fronts(const std::string& protocol, const std::string& out, int budget, int threads,
@@ -946,6 +973,16 @@ int main(int argc, char** argv) {
   fronts->add_option("--write-header", fronts_header, "write include/helicontrol/control/protocol_presets.hpp");
   fronts->add_flag("-v,--verbose", fronts_verbose, "print every evaluation");
 
+  std::vector<std::string> objective_sets;
+  double objective_weight = 0.1;
+  int objective_repeat = 1;
+  CLI::App* objective = app.add_subcommand("objective", "the protocol's objective J and its parts at presets, and its cost (docs/protocol.md)");
+  objective->add_option("--set", objective_sets, "gain sets CONTROLLER/PRESET")->required();
+  objective->add_option("--weight", objective_weight, "the effort weight w (default 0.1, balanced)")->check(CLI::Range(0.0, 100.0));
+  objective->add_option("--repeat", objective_repeat, "evaluations to time (default 1)")->check(CLI::Range(1, 100000));
+  objective->add_option("--protocol", fronts_protocol, "the protocol's folder (its training/ flights)");
+  objective->add_option("--threads", threads, "worker threads")->check(CLI::Range(1, 64));
+
   std::string suite_out = "out/suite", suite_shard;
   std::vector<std::string> suite_merge;
   long long suite_seeds_from = -1;
@@ -995,6 +1032,7 @@ int main(int argc, char** argv) {
       return cmd_fronts(fronts_protocol, fronts_out, fronts_budget, threads, fronts_shard, fronts_merge, fronts_header,
                         fronts_verbose, command);
     }
+    if (*objective) return cmd_objective(fronts_protocol, objective_sets, objective_weight, objective_repeat, threads);
     if (*suite) return cmd_suite(fronts_protocol, suite_out, threads, suite_shard, suite_merge, suite_seeds_from);
     if (*margins)
       return cmd_margins(scenario, margins_out, margin_sets, margin_seeds, margins_latency, margins_sweeps, threads,

@@ -143,7 +143,7 @@ void plant_integrate_benchmark(benchmark::State& state) {
 }
 
 /// One whole 80 s paper flight (PaperProfile: hold, circle from 42 s) on the uncertain flight
-/// (4 RK4 substeps per tick, wind and sensors on), from the plant's trim; with `log` the rows go
+/// (the default RK4 substeps per tick, wind and sensors on), from the plant's trim; with `log` the rows go
 /// to a preallocated FlightLog as in a scored campaign.
 void flight_benchmark(benchmark::State& state, ControllerKind kind, bool log) {
   const double seconds = 80.0;

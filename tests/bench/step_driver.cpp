@@ -7,7 +7,7 @@
 //       the ring's plant states, inputs and winds (the Plant/Integrate benchmark);
 //   step_driver tick double <N>
 //       flies the first N ticks of the DI-ENMPC uncertain 80 s flight (the Flight/DiEnmpc/80s
-//       benchmark: sensors, reference, control, wind, 4 RK4 substeps per tick).
+//       benchmark: sensors, reference, control, wind, the plant's RK4 substeps: 1 per tick by default).
 //
 // Everything before the loop (recording the ring, building the controller or the simulator) is the
 // same for any N, so under callgrind (I(2N) - I(N)) / N is the cost of one step (of one tick from

@@ -163,7 +163,7 @@ TEST(ClosedLoop, FlightWithServosAndCommandLatencyDoesNotAllocate) {
   config.plant.actuator_effectiveness << 0.9, 1.1, 0.95, 1.05;
   config.plant.actuator_tau(1) = 0.0;  // the tail servo slews at its rate without a lag
   config.command_delay_ticks = 2;
-  config.computation_delay_s = 0.0015;  // inside the second of the four substeps
+  config.computation_delay_s = 0.0015;  // inside the tick's one substep: it is split in two
   auto sim = Simulator<double>::create(config).value_or_throw();
   // The tuned preset on a hold (the circle starts after the run): paper-fixed, and the circle's 2 m
   // step, diverge with these delays when the controller does not compensate them.

@@ -88,6 +88,51 @@ TEST(Dryden, LengthsAndIntensitiesFollowThe8785CFormulas) {
               make_dryden(TurbulenceSeverity::kLight).sigma_w(304.8), 1e-12);
 }
 
+TEST(Dryden, ScalesWithOnePowerAgreeWithTheFormulas) {
+  // dryden_scales_uv computes (0.177 + 0.000823 h)^0.2 once and takes ^1.2 and ^0.4 from it: two
+  // more roundings than the formulas, each at most half an ulp, on a power glibc computes to
+  // within an ulp: 4 ulps (relative 4 * 2^-52 = 8.9e-16) bound the difference.
+  for (double h = 0.0; h <= 400.0; h += 0.37) {
+    const DrydenScalesUv<double> s = dryden_scales_uv(12.0, h);
+    EXPECT_NEAR(s.length_m, ref_length_uv(h), 8.9e-16 * ref_length_uv(h)) << h;
+    EXPECT_NEAR(s.sigma_mps, ref_sigma_uv(12.0, h), 8.9e-16 * ref_sigma_uv(12.0, h)) << h;
+  }
+}
+
+TEST(Dryden, IncompleteGammaOfOrdersOneToThreeTogether) {
+  // Reference in long double (64-bit significand, rounding errors ~1e-19 relative): for x < 1
+  // P(n, x) = e^-x sum_{k>=n} x^k / k! summed to k = 60 (remainder < x^61/61! < 1e-83), for x >= 1
+  // the closed forms 1 - e^-x sum_{k<n} x^k / k!. The shared series of gamma_p_123_given_exp
+  // rounds each partial sum once more than a separate one: 8 ulps (1.8e-15 relative) bound it,
+  // and bound its distance from the separate series of gamma_p_int_given_exp too.
+  for (double x : {1e-12, 3e-9, 2e-6, 8e-5, 1e-3, 0.02, 0.3, 0.7, 0.999999, 1.0, 2.5}) {
+    double p[3] = {0, 0, 0};
+    detail::gamma_p_123_given_exp(x, std::exp(-x), &p[0], &p[1], &p[2]);
+    const long double X = x, E = std::exp(-X);
+    for (int n = 1; n <= 3; ++n) {
+      long double ref = 0;
+      if (x < 1) {
+        long double term = 1;
+        for (int k = 1; k <= 60; ++k) {
+          term *= X / k;
+          if (k >= n) ref += term;
+        }
+        ref *= E;
+      } else {
+        long double term = 1, partial = 1;
+        for (int k = 1; k < n; ++k) {
+          term *= X / k;
+          partial += term;
+        }
+        ref = 1 - E * partial;
+      }
+      const double got = p[n - 1];
+      EXPECT_NEAR(got, static_cast<double>(ref), 1.8e-15 * static_cast<double>(ref)) << "P(" << n << ", " << x << ")";
+      EXPECT_NEAR(got, detail::gamma_p_int_given_exp(n, x, std::exp(-x)), 1.8e-15 * got) << n << " " << x;
+    }
+  }
+}
+
 TEST(Dryden, OraclesAtTenMetres) {
   // method.md §7: L_u = L_v ~ 67 m, L_w = 10 m; sigma_w = 0.77 / 1.54 / 2.31 m/s,
   // sigma_u = sigma_v = 1.46 / 2.91 / 4.37 m/s (to the printed digits).

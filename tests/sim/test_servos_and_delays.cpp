@@ -442,6 +442,7 @@ TEST(CommandDelay, NoDelayIsThePlainLoopBitForBit) {
 TEST(ComputationDelay, AMultipleOfTheSubstepHoldsThePreviousCommandForThatManySubsteps) {
   for (int j = 1; j <= 3; ++j) {
     SimulationConfig<double> c;
+    c.substeps = 4;  // 1 ms substeps (the default is one 4 ms step): j of them with the old command
     c.ticks = 200;
     c.plant.actuator_tau << 0.05, 0.0, 0.05, 0.0;  // lagged and jumping actuators
     const double h = c.control_period / c.substeps;
@@ -471,6 +472,7 @@ TEST(ComputationDelay, ALaggedStepStartsAtTkPlusDelta) {
   // A delay off by one substep would err by 0.01 (1 - exp(-h / tau)) = 2e-4, far above that.
   for (const double delta : {0.0, 0.0013, 0.001, 0.0039}) {
     SimulationConfig<double> c;
+    c.substeps = 4;  // 1 ms substeps (the default is one 4 ms step): the split is what is tested
     c.ticks = 100;
     c.computation_delay_s = delta;
     auto sim = Simulator<double>::create(c).value_or_throw();
@@ -497,6 +499,7 @@ TEST(CommandDelay, BothDelaysAndTheServosTogether) {
   // A transport delay of 3 ticks plus a computation delay of 2.5 substeps on slewing actuators:
   // the log's act_cmd_* is the command of tick k - 3, the run stays finite and deterministic.
   SimulationConfig<double> c;
+  c.substeps = 4;  // 1 ms substeps: 2.5 of them
   c.ticks = 400;
   c.plant = PlantParameters<double>::servo_class_defaults(c.plant);
   c.command_delay_ticks = 3;

@@ -4,12 +4,26 @@
 // ...) draws from its own stream `Rng::stream(run_seed, id)`, so changing how many numbers one part
 // draws never shifts the numbers another part sees.
 //
-// Generator: xoshiro256** (Blackman & Vigna), state seeded through SplitMix64. Normal deviates:
-// Marsaglia's polar method with the second value cached. The logarithm it needs is computed here
-// from IEEE-754 basic operations only (`detail::portable_log`), and the square root is correctly
-// rounded by IEEE-754, so a seed gives the same numbers with every compiler and standard library.
-// Bit-identical results across CPU architectures additionally need the compiler not to contract
-// a*b+c into fused multiply-adds (-ffp-contract=off; GCC contracts by default on AArch64).
+// Generator: xoshiro256** (Blackman & Vigna), state seeded through SplitMix64.
+//
+// Normal deviates: the 128-layer ziggurat (Marsaglia & Tsang 2000) in Doornik's form (2005), in
+// which the layer index and the sign do not share bits with the uniform. Each attempt takes one
+// word w = next_u64(): the magnitude uses the top 53 bits, U = (w >> 11) 2^-53 in [0, 1) (the
+// value uniform() would return), the layer is i = w & 127 (bits 0-6) and the sign is bit 7;
+// bits 8-10 are unused. (The ** scrambler makes the low bits of xoshiro256** as good as the high
+// ones, unlike xoshiro256+.) With x = U x_i, about 97.2 % of the draws end in the rectangle test
+// x < x_{i+1}: one word, one multiply, one compare. The rest take the wedge (the exact density
+// test with an exponential and one more uniform) or, in the base layer, Marsaglia's tail method
+// beyond R (two logarithms per try). An attempt rejected in a wedge starts over with a new word,
+// so the number of words a deviate consumes varies; there is no cached second deviate, and
+// normal() keeps no state apart from the generator's.
+//
+// Portability: a seed gives the same numbers with every compiler and standard library, because
+// only IEEE-754 basic operations and std::sqrt (correctly rounded by IEEE-754) are used. The
+// exponential and the logarithm are computed here (`detail::portable_exp`, `detail::portable_log`),
+// and so are the ziggurat's tables, once, from them. Bit-identical results across CPU
+// architectures additionally need the compiler not to contract a*b+c into fused multiply-adds
+// (-ffp-contract=off; GCC contracts by default on AArch64).
 //
 // Nothing here uses std::random_device or the standard distributions (docs/conventions.md).
 // All members are noexcept, allocate nothing and do no I/O.
@@ -19,6 +33,15 @@
 #include <cstdint>
 #include <cstring>
 #include <limits>
+
+// Keeps the rare paths of Rng::normal() out of line (GCC, Clang), so that its fast path stays
+// small enough to be inlined into the callers and saves no registers (measured: 48 instead of 66
+// instructions per deviate in a loop of normal() calls with GCC 12 -O3).
+#if defined(__GNUC__)
+#define HELICONTROL_RNG_NOINLINE __attribute__((noinline))
+#else
+#define HELICONTROL_RNG_NOINLINE
+#endif
 
 namespace helicontrol {
 
@@ -103,31 +126,106 @@ inline double portable_log(double x) noexcept {
   return log_of_reduced(m, static_cast<double>(e));
 }
 
-/// portable_log(x) for a positive, finite, normal x (no special case is checked), bit for bit,
-/// and without a branch. The polar method's s = a^2 + b^2 is always such a number: 0 < s < 1
-/// and s >= 2^-104 (a and b are multiples of 2^-52). (It relies on what GCC and Clang do and
-/// C++20 requires: a negative integer shifts arithmetically, unsigned to signed is modular.)
+/// 2^k for -1022 <= k <= 1023 (a normal double), built from its exponent field.
+inline double pow2_bits(int k) noexcept {
+  const std::uint64_t bits = static_cast<std::uint64_t>(k + 1023) << 52;
+  double p = 0.0;
+  std::memcpy(&p, &bits, sizeof p);
+  return p;
+}
+
+/// Exponential from basic IEEE-754 operations only (the ziggurat passes x <= 0; any x works).
 ///
-/// portable_log takes x = m 2^e with m in [0.5, 1) and doubles m (e - 1) when m < sqrt(1/2), a
-/// comparison that a branch predictor cannot learn for the polar method's s. Here the same m and
-/// e come from integer arithmetic on the bits u of x: u - bits(sqrt(1/2)) has e in its bits from
-/// 52 up (the subtraction borrows from the exponent exactly when the mantissa of x is below that
-/// of sqrt(1/2), i.e. when m would be doubled), and u - (e << 52) is then the bits of m.
-inline double portable_log_normal(double x) noexcept {
-  constexpr std::uint64_t kSqrtHalfBits = 0x3fe6a09e667f3bcdULL;  // bits of 0.70710678118654752440
+/// x = k ln2 + r with k the integer nearest to x / ln2 and |r| <= ln2 / 2 (+ rounding): k ln 2 is
+/// subtracted in two parts, kLn2Hi (trailing zero bits, so k kLn2Hi and x - k kLn2Hi are exact)
+/// and kLn2Lo. e^r is its Taylor series up to r^13 in Horner form (the first term left out,
+/// r^14/14! < 4.2e-18, is below 2^-53 e^-0.35), and 2^k is applied through the exponent bits: for
+/// a result below the normal range in two factors, so that it is rounded once. Accuracy: a few
+/// ulp. Returns 0 when e^x < 2^-1075 (it rounds to 0; x < -745.13...), +inf above the double
+/// range (x > 709.78...), 1 for x = +-0 and NaN for NaN.
+inline double portable_exp(double x) noexcept {
+  if (!(x > -746.0)) return x == x ? 0.0 : x;  // e^-746 < 2^-1075; NaN stays NaN
+  if (x > 709.79) return std::numeric_limits<double>::infinity();  // ln(DBL_MAX) = 709.7827...
+  constexpr double kInvLn2 = 1.44269504088896338700e+00;
+  constexpr double kLn2Hi = 6.93147180369123816490e-01;  // as in log_of_reduced
+  constexpr double kLn2Lo = 1.90821492927058770002e-10;
+  // Round x / ln2 to the nearest integer without a library call: adding 1.5 2^52 leaves no
+  // fraction bits (round to nearest), subtracting it again gives the integer exactly.
+  constexpr double kRoundShift = 6755399441055744.0;
+  const double kd = (x * kInvLn2 + kRoundShift) - kRoundShift;  // |kd| <= 1077
+  const int k = static_cast<int>(kd);
+  const double r = (x - kd * kLn2Hi) - kd * kLn2Lo;
+  double p = 1.0 / 6227020800.0;   // 1/13!
+  p = p * r + 1.0 / 479001600.0;   // 1/12!
+  p = p * r + 1.0 / 39916800.0;    // 1/11!
+  p = p * r + 1.0 / 3628800.0;     // 1/10!
+  p = p * r + 1.0 / 362880.0;      // 1/9!
+  p = p * r + 1.0 / 40320.0;       // 1/8!
+  p = p * r + 1.0 / 5040.0;        // 1/7!
+  p = p * r + 1.0 / 720.0;         // 1/6!
+  p = p * r + 1.0 / 120.0;         // 1/5!
+  p = p * r + 1.0 / 24.0;          // 1/4!
+  p = p * r + 1.0 / 6.0;           // 1/3!
+  p = p * r + 0.5;                 // 1/2!
+  p = p * r + 1.0;
+  p = p * r + 1.0;                 // e^r, in [0.70, 1.42]
+  if (k < -1022) return (p * pow2_bits(k + 64)) * 0x1p-64;  // exact, then one rounding
+  if (k > 1023) return (p * pow2_bits(1023)) * 2.0;  // k = 1024 near the top of the range
+  return p * pow2_bits(k);
+}
+
+/// The tables of the 128-layer ziggurat for the standard normal (Rng::normal), with the
+/// unnormalised density f(x) = exp(-x^2/2) on x >= 0.
+///
+/// Layer 0 is the base strip: the rectangle [0, R] x [0, f(R)] and the tail x > R under f, of
+/// total area V; x[0] = V / f(R) is the width of a rectangle of that area. Layer i = 1..127 is the
+/// box [0, x[i]] x [f[i], f[i+1]] of area x[i] (f[i+1] - f[i]) = V, with x[1] = R and
+/// x[i+1] = f^-1(f(x[i]) + V / x[i]); x[128] = 0 and f[128] = 1 (the mode). R and V are the
+/// constants for 128 layers (Marsaglia & Tsang): with them the top layer closes on the mode,
+/// f(x[127]) + V / x[127] = 1 - 4.4e-11.
+struct ZigguratTable {
+  static constexpr int kLayers = 128;
+  static constexpr double kR = 3.442619855899;         ///< start of the tail, x[1]
+  static constexpr double kV = 9.91256303526217e-3;    ///< area of every layer
+  double x[kLayers + 1];     ///< outer edge of layer i (x[0] = V / f(R), x[128] = 0)
+  double f[kLayers + 1];     ///< f(x[i]) = exp(-x[i]^2 / 2) (f[0] unused, f[128] = 1)
+  double x_scaled[kLayers];  ///< x[i] 2^-53 (exact): (w >> 11) x_scaled[i] = uniform x[i], bit for bit
+};
+
+/// Builds the ziggurat tables with portable_exp, portable_log and std::sqrt only.
+inline ZigguratTable make_ziggurat_table() noexcept {
+  constexpr double kR = ZigguratTable::kR;
+  constexpr double kV = ZigguratTable::kV;
+  ZigguratTable t{};
+  t.f[1] = portable_exp(-0.5 * kR * kR);
+  t.x[0] = kV / t.f[1];
+  t.f[0] = portable_exp(-0.5 * t.x[0] * t.x[0]);
+  t.x[1] = kR;
+  for (int i = 1; i < ZigguratTable::kLayers - 1; ++i) {
+    t.x[i + 1] = std::sqrt(-2.0 * portable_log(kV / t.x[i] + t.f[i]));
+    t.f[i + 1] = portable_exp(-0.5 * t.x[i + 1] * t.x[i + 1]);
+  }
+  t.x[ZigguratTable::kLayers] = 0.0;
+  t.f[ZigguratTable::kLayers] = 1.0;
+  for (int i = 0; i < ZigguratTable::kLayers; ++i) t.x_scaled[i] = t.x[i] * (1.0 / 9007199254740992.0);
+  return t;
+}
+
+/// The ziggurat tables, computed once when the program starts (a C++17 inline variable: one
+/// object in the whole program, initialised before main, read without a guard; no heap). Nothing
+/// in this library draws normal deviates during static initialisation.
+inline const ZigguratTable kZigguratTable = make_ziggurat_table();
+
+/// The ziggurat tables (kZigguratTable).
+inline const ZigguratTable& ziggurat_table() noexcept { return kZigguratTable; }
+
+/// x with its sign bit flipped when bit 63 of `sign` is set (the other bits of `sign` are 0).
+inline double flip_sign(double x, std::uint64_t sign) noexcept {
   std::uint64_t bits = 0;
   std::memcpy(&bits, &x, sizeof bits);
-  const std::int64_t e = static_cast<std::int64_t>(bits - kSqrtHalfBits) >> 52;  // arithmetic shift
-  bits -= static_cast<std::uint64_t>(e) << 52;
-  double m = 0.0;
-  std::memcpy(&m, &bits, sizeof m);  // in [sqrt(1/2), sqrt(2))
-  // e as a double without an integer conversion (SSE2 has none for 64-bit integers, which would
-  // keep a loop over several x from vectorising): 1.5 2^52 + e, |e| < 2^51, is the double whose
-  // low mantissa bits hold e, and subtracting 1.5 2^52 leaves e exactly.
-  const std::uint64_t e_bits = 0x4338000000000000ULL + static_cast<std::uint64_t>(e);
-  double de = 0.0;
-  std::memcpy(&de, &e_bits, sizeof de);
-  return log_of_reduced(m, de - 6755399441055744.0);
+  bits ^= sign;
+  std::memcpy(&x, &bits, sizeof x);
+  return x;
 }
 
 }  // namespace detail
@@ -141,10 +239,10 @@ struct RngStreams {
   static constexpr std::uint64_t kFaults = 5;             ///< extra noise of injected faults (sim/faults.hpp)
 };
 
-/// A seeded pseudo-random generator: xoshiro256** with a polar-method normal sampler.
+/// A seeded pseudo-random generator: xoshiro256** with a ziggurat normal sampler.
 ///
-/// Copying an Rng copies its whole state (including a cached normal deviate): the copy produces
-/// the same sequence as the original.
+/// Copying an Rng copies its whole state (the four xoshiro words; nothing is cached): the copy
+/// produces the same sequence as the original.
 class Rng {
  public:
   /// The four state words are the first four SplitMix64 outputs started at `seed` (never all
@@ -200,85 +298,65 @@ class Rng {
   /// Uniform on [lo, hi).
   double uniform(double lo, double hi) noexcept { return lo + (hi - lo) * uniform(); }
 
-  /// Standard normal deviate (mean 0, variance 1), Marsaglia polar method: draw (a, b) uniform in
-  /// the square [-1, 1)^2 until 0 < s = a^2 + b^2 < 1; then a f and b f with
-  /// f = sqrt(-2 ln s / s) are two independent N(0, 1) deviates. The second is cached and returned
-  /// by the next call.
+  /// Standard normal deviate (mean 0, variance 1): the 128-layer ziggurat (file header,
+  /// detail::ZigguratTable). One attempt: w = next_u64(), layer i = w & 127, sign = bit 7 of w,
+  /// x = U x[i] with U = (w >> 11) 2^-53 (uniform()'s value for w). x < x[i+1] (the rectangle under
+  /// the curve) is returned at once; otherwise normal_outside_rectangle() decides. A deviate
+  /// consumes one word in 97.2 % of the calls and about 1.04 words on average.
   double normal() noexcept {
-    if (has_cached_) {
-      has_cached_ = false;
-      return cached_;
-    }
-    const PolarPoint q = polar_point();
-    const double f = polar_factor(q.s);
-    cached_ = q.b * f;
-    has_cached_ = true;
-    return q.a * f;
-  }
-
-  /// The accepted point of one polar-method draw: a, b uniform in [-1, 1)^2 with 0 < s < 1.
-  struct PolarPoint {
-    double a, b, s;  ///< s = a^2 + b^2
-  };
-
-  /// The first half of normal() without its cache: draws (a, b) until 0 < s = a^2 + b^2 < 1.
-  /// With f = polar_factor(s), a f and b f are the two deviates normal() returns for it, bit for
-  /// bit. For callers that draw several pairs at once (sim/sensors.hpp): the cheap rejection loops
-  /// first, then the logarithms, divisions and square roots of all pairs together, where none
-  /// waits behind a mispredicted loop branch.
-  PolarPoint polar_point() noexcept {
-    double a = 0.0, b = 0.0, s = 0.0;
-    do {
-      a = 2.0 * uniform() - 1.0;
-      b = 2.0 * uniform() - 1.0;
-      s = a * a + b * b;
-    } while (!(s < 1.0 && s > 0.0));
-    return PolarPoint{a, b, s};
-  }
-
-  /// f = sqrt(-2 ln s / s) of the polar method, for 0 < s < 1.
-  static double polar_factor(double s) noexcept { return std::sqrt(polar_factor_squared(s)); }
-
-  /// f^2 = -2 ln s / s (polar_factor before its square root). Apart so that a loop over several
-  /// s vectorises: the square root, a library call when it could set errno, would stop it.
-  static double polar_factor_squared(double s) noexcept { return -2.0 * detail::portable_log_normal(s) / s; }
-
-  /// n standard normal deviates into out[0..n): the values of n successive normal() calls, bit
-  /// for bit, and the same state afterwards (cache included). The rejection loops of all pairs
-  /// run first and their logarithms and square roots after them, so that these independent
-  /// computations overlap instead of each waiting behind an unpredictable loop branch.
-  void normals(double* out, int n) noexcept {
-    int i = 0;
-    if (n > 0 && has_cached_) {
-      has_cached_ = false;
-      out[i++] = cached_;
-    }
-    constexpr int kBatch = 4;  // pairs per batch
-    while (i < n) {
-      const int pairs = (n - i + 1) / 2 < kBatch ? (n - i + 1) / 2 : kBatch;
-      PolarPoint q[kBatch];
-      double f[kBatch];
-      for (int j = 0; j < pairs; ++j) q[j] = polar_point();
-      for (int j = 0; j < pairs; ++j) f[j] = polar_factor(q[j].s);
-      for (int j = 0; j < pairs; ++j) {
-        out[i++] = q[j].a * f[j];
-        if (i < n) {
-          out[i++] = q[j].b * f[j];
-        } else {
-          cached_ = q[j].b * f[j];
-          has_cached_ = true;
-        }
-      }
-    }
+    const detail::ZigguratTable& z = detail::ziggurat_table();
+    const std::uint64_t w = next_u64();
+    const std::uint64_t i = w & 127;
+    // w >> 11 < 2^53 converts exactly (signed, which x86-64 has one instruction for).
+    const double x = static_cast<double>(static_cast<std::int64_t>(w >> 11)) * z.x_scaled[i];
+    if (x < z.x[i + 1]) return detail::flip_sign(x, (w << 56) & kSignBit);
+    return normal_outside_rectangle(w, x);
   }
 
   /// Normal deviate with the given mean and standard deviation.
   double normal(double mean, double stddev) noexcept { return mean + stddev * normal(); }
 
+  /// n standard normal deviates into out[0..n): n successive normal() calls.
+  void normals(double* out, int n) noexcept {
+    for (int k = 0; k < n; ++k) out[k] = normal();
+  }
+
  private:
+  static constexpr std::uint64_t kSignBit = 0x8000000000000000ULL;
+
+  /// The rest of normal() after the attempt w (layer w & 127, x = U x[i]) missed its rectangle:
+  /// x in the wedge of layer i >= 1 is accepted when a uniform height in [f[i], f[i+1]) lies
+  /// below exp(-x^2/2); layer 0 goes to the tail. A rejected attempt starts over with a new word.
+  HELICONTROL_RNG_NOINLINE double normal_outside_rectangle(std::uint64_t w, double x) noexcept {
+    const detail::ZigguratTable& z = detail::ziggurat_table();
+    for (;;) {
+      const std::uint64_t i = w & 127;
+      const std::uint64_t sign = (w << 56) & kSignBit;
+      if (i == 0) return detail::flip_sign(tail_beyond_r(), sign);
+      const double y = z.f[i] + uniform() * (z.f[i + 1] - z.f[i]);
+      if (y < detail::portable_exp(-0.5 * x * x)) return detail::flip_sign(x, sign);
+      w = next_u64();
+      const std::uint64_t j = w & 127;
+      x = static_cast<double>(static_cast<std::int64_t>(w >> 11)) * z.x_scaled[j];
+      if (x < z.x[j + 1]) return detail::flip_sign(x, (w << 56) & kSignBit);
+    }
+  }
+
+  /// A deviate of the standard normal conditioned on x > R, by Marsaglia's tail method: with
+  /// U1, U2 uniform on (0, 1] (1 - uniform(), so that the logarithm is finite), a = -ln(U1) / R and
+  /// b = -ln(U2), accept R + a when 2 b > a^2.
+  double tail_beyond_r() noexcept {
+    constexpr double kR = detail::ZigguratTable::kR;
+    for (;;) {
+      const double a = -detail::portable_log(1.0 - uniform()) / kR;
+      const double b = -detail::portable_log(1.0 - uniform());
+      if (b + b > a * a) return kR + a;
+    }
+  }
+
   std::uint64_t s_[4];
-  double cached_ = 0.0;
-  bool has_cached_ = false;
 };
 
 }  // namespace helicontrol
+
+#undef HELICONTROL_RNG_NOINLINE

@@ -201,7 +201,7 @@ template <typename S> class MemoizedScenarioReference {
 template <typename S> struct Scenario {
   S duration_s = S(120);      ///< run length, s
   S control_period = S(0.004);  ///< T, s (250 Hz)
-  int substeps = 4;           ///< RK4 plant steps per tick
+  int substeps = 1;           ///< RK4 plant steps per tick (SimulationConfig::substeps)
   std::vector<std::uint64_t> seeds{1, 2, 3, 4, 5};  ///< one paired run per seed
   ScenarioReference<S> reference;
   MetricsWindow window;       ///< excluded from the "_excl" metrics (the step transient)

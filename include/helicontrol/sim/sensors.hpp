@@ -11,11 +11,11 @@
 // first d ticks the output is that first measurement.
 //
 // Random numbers: each sample() draws exactly one word w from the caller's Rng (the sensors'
-// stream of the run, e.g. Rng::stream(run_seed, RngStreams::kSensors)); group g then draws its
-// 3 noise normals and then its 3 walk normals from its own stream Rng::stream(w, g). So the draws
-// of one group never depend on another group's settings, and the noise draws depend on no setting
-// at all. A group without bias walk (every bias_walk_sigma 0) skips its 3 walk draws: they come
-// after the noise draws of a stream used for nothing else, so this changes no number that is used.
+// stream of the run, e.g. Rng::stream(run_seed, RngStreams::kSensors)). The 12 noise normals of
+// the sample come from Rng::stream(w, kNoiseStream), group by group in SensorGroup order and axis
+// by axis; a group with a bias walk draws its 3 walk normals from its own Rng::stream(w, g). So
+// the noise draws depend on no setting at all, and the walk draws of one group on no other
+// group's settings; a group without a bias walk (every bias_walk_sigma 0) opens no walk stream.
 #pragma once
 
 #include <array>
@@ -39,6 +39,10 @@ template <typename S> struct TruthSample {
   Vec3<S> euler = Vec3<S>::Zero();      ///< [phi, theta, psi], ZYX Euler angles, rad
   Vec3<S> body_rate = Vec3<S>::Zero();  ///< angular velocity in body axes [p, q, r], rad/s
 };
+
+/// Sub-stream of a sample's word that gives the noise normals of every group (the walk streams
+/// are the groups' own ids 0-3).
+constexpr std::uint64_t kNoiseStream = 4;
 
 /// Largest supported sensor delay, ticks (ring buffer capacity kMaxSensorDelayTicks + 1).
 constexpr int kMaxSensorDelayTicks = 8;
@@ -147,34 +151,23 @@ template <typename S> class Sensors {
       return last_;
     }
     status_ = SensorStatus::kOk;
-    // The normals of every group (file header): group g's stream gives the polar pairs
-    // (a0, b0), (a1, b1) and, with a bias walk, (a2, b2); the noise normals are a0 f0, b0 f0,
-    // a1 f1 and the walk normals b1 f1, a2 f2, b2 f2 (f_j = Rng::polar_factor(s_j)), exactly the
-    // values of six Rng::normal() calls on that stream. All rejection loops run first and the
-    // logarithms and square roots of all pairs after them: they are independent, so the CPU
-    // overlaps them instead of restarting after each unpredictable rejection branch.
-    Rng::PolarPoint q[kNumSensorGroups][kPairsPerGroup];
-    double f[kNumSensorGroups][kPairsPerGroup];
-    double s[kNumSensorGroups * kPairsPerGroup], fs[kNumSensorGroups * kPairsPerGroup];
-    int n = 0;
-    for (int g = 0; g < kNumSensorGroups; ++g) {
-      Rng stream = Rng::stream_with_key(base, stream_keys_[g]);  // Rng::stream(base, g)
-      for (int j = 0; j < pairs_[g]; ++j) {
-        q[g][j] = stream.polar_point();
-        s[n++] = q[g][j].s;
-      }
-    }
-    for (int i = 0; i < n; ++i) fs[i] = Rng::polar_factor_squared(s[i]);  // flat: it vectorises
-    for (int i = 0; i < n; ++i) fs[i] = std::sqrt(fs[i]);
-    n = 0;
-    for (int g = 0; g < kNumSensorGroups; ++g)
-      for (int j = 0; j < pairs_[g]; ++j) f[g][j] = fs[n++];
+    // The noise normals of every group from one stream, the walk normals from the group's own
+    // (file header).
+    Rng noise_stream = Rng::stream_with_key(base, noise_key_);  // Rng::stream(base, kNoiseStream)
+    double z[3 * kNumSensorGroups];
+    noise_stream.normals(z, 3 * kNumSensorGroups);
     const Vec3<S>* const x[kNumSensorGroups] = {&truth.position, &truth.velocity, &truth.euler, &truth.body_rate};
     Vec3<S>* const out[kNumSensorGroups] = {&last_.position, &last_.velocity, &last_.euler, &last_.body_rate};
     for (int g = 0; g < kNumSensorGroups; ++g) {
-      const Vec3<S> eta(S(q[g][0].a * f[g][0]), S(q[g][0].b * f[g][0]), S(q[g][1].a * f[g][1]));
+      const double* n = z + 3 * g;
+      const Vec3<S> eta(static_cast<S>(n[0]), static_cast<S>(n[1]), static_cast<S>(n[2]));
       Vec3<S> zeta = Vec3<S>::Zero();
-      if (pairs_[g] == kPairsPerGroup) zeta << S(q[g][1].b * f[g][1]), S(q[g][2].a * f[g][2]), S(q[g][2].b * f[g][2]);
+      if (walks_[static_cast<std::size_t>(g)]) {
+        Rng walk_stream = Rng::stream_with_key(base, walk_keys_[g]);  // Rng::stream(base, g)
+        double w[3];
+        walk_stream.normals(w, 3);
+        zeta << static_cast<S>(w[0]), static_cast<S>(w[1]), static_cast<S>(w[2]);
+      }
       *out[g] = channel(static_cast<SensorGroup>(g), *x[g], eta, zeta);
     }
     return last_;
@@ -210,17 +203,13 @@ template <typename S> class Sensors {
     Vec3<S> walk = Vec3<S>::Zero();
   };
 
-  /// Polar pairs a group draws per sample: two for its 3 noise normals, a third for its 3 walk
-  /// normals (the fourth normal of the noise pairs is the first walk normal).
-  static constexpr int kPairsPerGroup = 3;
-
   explicit Sensors(const SensorParameters<S>& p) : p_(p) {
     using std::sqrt;
     sqrt_period_ = sqrt(p_.sample_period_s);
+    noise_key_ = Rng::stream_key(kNoiseStream);
     for (int g = 0; g < kNumSensorGroups; ++g) {
       walks_[static_cast<std::size_t>(g)] = !(p_.group(static_cast<SensorGroup>(g)).bias_walk_sigma.array() == S(0)).all();
-      pairs_[g] = walks_[static_cast<std::size_t>(g)] ? 3 : 2;
-      stream_keys_[g] = Rng::stream_key(static_cast<std::uint64_t>(g));
+      walk_keys_[g] = Rng::stream_key(static_cast<std::uint64_t>(g));
     }
     reset();
   }
@@ -251,8 +240,8 @@ template <typename S> class Sensors {
   SensorParameters<S> p_;
   S sqrt_period_ = S(0);                                ///< sqrt(T), for the bias walk
   std::array<bool, kNumSensorGroups> walks_{};          ///< group g has a bias walk
-  int pairs_[kNumSensorGroups] = {2, 2, 2, 2};           ///< polar pairs group g draws per sample
-  std::uint64_t stream_keys_[kNumSensorGroups] = {};     ///< Rng::stream_key(g)
+  std::uint64_t noise_key_ = 0;                          ///< Rng::stream_key(kNoiseStream)
+  std::uint64_t walk_keys_[kNumSensorGroups] = {};       ///< Rng::stream_key(g)
   std::array<ChannelState, kNumSensorGroups> state_{};
   Measurement<S> last_;
   SensorStatus status_ = SensorStatus::kOk;

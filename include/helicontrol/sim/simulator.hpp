@@ -55,7 +55,10 @@ constexpr int kMaxCommandDelayTicks = 8;
 
 template <typename S> struct SimulationConfig {
   S control_period = S(0.004);  ///< T, s (250 Hz)
-  int substeps = 4;             ///< RK4 plant steps per control tick (4: 1 kHz)
+  /// RK4 plant steps per control tick. 1 (one RK4 step of 4 ms): the truth it integrates differs
+  /// from a 64-substep integration by far less than the sensors' noise (docs/simulation.md,
+  /// "Substeps"; scripts/substep_accuracy.sh); 4 gives 1 kHz.
+  int substeps = 1;
   std::int64_t ticks = 2500;    ///< run length in ticks
   std::uint64_t seed = 1;       ///< the run's seed: wind and sensor streams derive from it
   PlantParameters<S> plant;
@@ -167,9 +170,12 @@ template <typename S> class Simulator {
       truth.velocity = x.template segment<3>(PlantIndex::kVelocity);
       truth.euler = x.template segment<3>(PlantIndex::kEuler);
       truth.body_rate = Plant<S>::body_rate(x);
-      const Measurement<S> y_sensors = sensors_.sample(truth, sensor_rng);
-      const Measurement<S> y = config_.faults.empty() ? y_sensors : faults_.measurement(t_k, y_sensors, fault_rng);
-      const Reference<S> r = reference(k);
+      // y_k and r_k are built in the row itself (no copies of them per tick).
+      Measurement<S>& y = row.measurement;
+      y = sensors_.sample(truth, sensor_rng);
+      if (!config_.faults.empty()) y = faults_.measurement(t_k, y, fault_rng);
+      Reference<S>& r = row.reference;
+      r = reference(k);
       if (k == 0) controller.reset(y);
       controller.step(y, r, &row.command);
       if (all_finite(row.command.applied)) {
@@ -182,8 +188,6 @@ template <typename S> class Simulator {
       row.tick = k;
       row.time = t_k;
       row.state = x;
-      row.measurement = y;
-      row.reference = r;
       row.wind = w;
       row.faults = faults_.active_mask(t_k);
 

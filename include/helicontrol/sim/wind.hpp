@@ -94,6 +94,21 @@ template <typename S> S dryden_sigma_uv(S w20_mps, S altitude_m) {
   return dryden_sigma_w(w20_mps) / pow(S(0.177) + S(0.000823) * h, S(0.4));
 }
 
+/// L_u = L_v (m) and sigma_u = sigma_v (m/s) together, with one power: q = (0.177 + 0.000823 h)^0.2,
+/// so that (...)^1.2 = (...) q and (...)^0.4 = q^2. The same formulas as dryden_length_uv and
+/// dryden_sigma_uv; the results differ from theirs by a few ulps (two more roundings; tested).
+template <typename S> struct DrydenScalesUv {
+  S length_m;
+  S sigma_mps;
+};
+template <typename S> DrydenScalesUv<S> dryden_scales_uv(S w20_mps, S altitude_m) {
+  using std::pow;
+  const S h = dryden_altitude_ft(altitude_m);
+  const S a = S(0.177) + S(0.000823) * h;
+  const S q = pow(a, S(0.2));
+  return {h / (a * q) * kMetersPerFoot<S>, dryden_sigma_w(w20_mps) / (q * q)};
+}
+
 namespace detail {
 
 /// gamma_p_int(n, x) with e^-x supplied by the caller (one exponential shared by several n).
@@ -116,6 +131,36 @@ template <typename S> S gamma_p_int_given_exp(int n, S x, S exp_minus_x) noexcep
     partial += term;
   }
   return S(1) - exp_minus_x * partial;
+}
+
+/// P(1, x), P(2, x) and P(3, x) together, with e^-x supplied: for x < 1 one series
+/// s3 = sum_{k>=3} x^k / k! (summed as gamma_p_int_given_exp(3, ...) sums it), then
+/// P(3) = e^-x s3, P(2) = e^-x (x^2/2 + s3), P(1) = e^-x (x + x^2/2 + s3): positive terms, no
+/// cancellation, within a few ulps of the three separate series (tested); x >= 1 takes the
+/// closed forms of gamma_p_int_given_exp.
+template <typename S> void gamma_p_123_given_exp(S x, S exp_minus_x, S* p1, S* p2, S* p3) noexcept {
+  if (!(x > S(0))) {
+    *p1 = *p2 = *p3 = S(0);
+    return;
+  }
+  if (!(x < S(1))) {
+    *p1 = gamma_p_int_given_exp(1, x, exp_minus_x);
+    *p2 = gamma_p_int_given_exp(2, x, exp_minus_x);
+    *p3 = gamma_p_int_given_exp(3, x, exp_minus_x);
+    return;
+  }
+  const S t1 = x;                 // x^1 / 1!
+  const S t2 = t1 * (x / S(2));   // x^2 / 2!
+  S term = t2 * (x / S(3));       // x^3 / 3!
+  S sum = term;
+  for (int k = 4; k <= 43; ++k) {
+    term *= x / S(k);
+    sum += term;
+    if (term <= sum * std::numeric_limits<S>::epsilon()) break;
+  }
+  *p3 = exp_minus_x * sum;
+  *p2 = exp_minus_x * (t2 + sum);
+  *p1 = exp_minus_x * (t1 + (t2 + sum));
 }
 
 /// Regularised lower incomplete gamma function P(n, x) = 1 - e^-x sum_{k<n} x^k / k! for an
@@ -293,16 +338,17 @@ template <typename S> class DrydenTurbulence {
 
   /// discretise_lateral(h) with e^-h already known (the u channel's phi of the same step).
   static LateralStep discretise_lateral(S h, S exp_minus_h) noexcept {
-    using std::exp;
     using std::sqrt;
     LateralStep d;
     const S e = exp_minus_h;
     d.phi << e, e * h, S(0), e;
     const S x = S(2) * h;
-    const S e2 = x > S(0) ? exp(-x) : S(0);  // shared by the three P(n, 2h)
-    const S q11 = detail::gamma_p_int_given_exp(3, x, e2) / S(4);
-    const S q12 = detail::gamma_p_int_given_exp(2, x, e2) / S(4);
-    const S q22 = detail::gamma_p_int_given_exp(1, x, e2) / S(2);
+    const S e2 = x > S(0) ? e * e : S(0);  // e^-2h = (e^-h)^2, shared by the three P(n, 2h)
+    S p1 = S(0), p2 = S(0), p3 = S(0);
+    detail::gamma_p_123_given_exp(x, e2, &p1, &p2, &p3);
+    const S q11 = p3 / S(4);
+    const S q12 = p2 / S(4);
+    const S q22 = p1 / S(2);
     d.q << q11, q12, q12, q22;
     const S l11 = sqrt(q11);
     const S l21 = l11 > S(0) ? q12 / l11 : S(0);
@@ -344,10 +390,9 @@ template <typename S> class DrydenTurbulence {
     const S alt = std::isfinite(altitude_m) ? altitude_m : S(0);  // clamps to the 10 ft floor
     const S vel = std::isfinite(airspeed_mps) ? airspeed_mps : S(0);
 
-    // The five normal() draws in one batch (Rng::normals: the same values). Their assignment is
-    // the one GCC gave the former `eta_v(S(rng.normal()), S(rng.normal()))`, which evaluates
-    // constructor arguments right to left: the second draw of a pair is element 0. (C++ leaves
-    // that order unspecified, so other compilers drew other winds; now it is written down.)
+    // Five successive normal() draws (Rng::normals), assigned in a written-down order: the second
+    // draw of the v and of the w pair is element 0 (the order GCC once gave
+    // `eta_v(S(rng.normal()), S(rng.normal()))`, whose argument order C++ leaves unspecified).
     double z[5];
     rng.normals(z, 5);
     const S eta_u = static_cast<S>(z[0]);
@@ -355,8 +400,9 @@ template <typename S> class DrydenTurbulence {
     const Vec2<S> eta_w(static_cast<S>(z[4]), static_cast<S>(z[3]));
 
     // Scale lengths and intensities at this altitude, each evaluated once (L_u = L_v, sigma_u = sigma_v).
-    const S length_uv = length_u(alt);
-    const S sigma_uv = sigma_u(alt);
+    const DrydenScalesUv<S> uv = dryden_scales_uv(p_.w20_mps, alt);  // one power for both
+    const S length_uv = uv.length_m;
+    const S sigma_uv = p_.turbulence_scale * uv.sigma_mps;
     if (!started_) {
       started_ = true;
       if (p_.start_stationary) {
@@ -415,13 +461,13 @@ template <typename S> class DrydenTurbulence {
   void advance(S alt, S airspeed, S dt, S mean_speed, S length_uv, S eta_u, const Vec2<S>& eta_v,
                const Vec2<S>& eta_w) noexcept {
     using std::exp;
-    using std::expm1;
     using std::sqrt;
     const S v = effective_speed_given_mean(airspeed, mean_speed);
     const S hu = v * dt / length_uv;
     const S phi_u = exp(-hu);
-    xu_ = phi_u * xu_ + sqrt(-expm1(S(-2) * hu)) * eta_u;  // 1 - phi^2 without cancellation
     const LateralStep sv = discretise_lateral(hu, phi_u);  // L_v = L_u: the same step as u
+    // 1 - phi_u^2 = P(1, 2 hu) = 2 q22 of the same step, summed without cancellation.
+    xu_ = phi_u * xu_ + sqrt(S(2) * sv.q(1, 1)) * eta_u;
     xv_ = sv.phi * xv_ + sv.chol * eta_v;
     const LateralStep sw = discretise_lateral(v * dt / length_w(alt));
     xw_ = sw.phi * xw_ + sw.chol * eta_w;
