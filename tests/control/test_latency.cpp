@@ -69,16 +69,15 @@ TEST(LatencyPredictor, MatchesTheClosedFormOverEveryDelay) {
     x0.euler << 0.0, 0.0, 0.3;  // level: n = e3 whatever the heading
     x0.euler_rate << 0.0, 0.0, 0.05;
     const Vec3<double> d_p(0.01, -0.02, 0.03), d_eta(0.0, 0.0, 0.0);
-    // The model with u held: level attitude throughout (eta'' = 0 in roll, pitch), only the yaw
-    // accelerates, so the attitude stays level.
-    const auto model_for = [&](const Vec4<double>& u) {
-      return [&hp, u](const Vec3<double>&, const Vec3<double>&, Vec3<double>* v_dot, Vec3<double>* eta_ddot) {
-        *v_dot = Vec3<double>(0, 0, hp.g - u(0) / hp.m);
-        *eta_ddot = Vec3<double>(0, 0, u(3));
-        return true;
-      };
+    const auto translational = [&](const Vec3<double>&, const Vec4<double>& u, Vec3<double>* a) {
+      *a = Vec3<double>(0, 0, hp.g - u(0) / hp.m);  // level attitude throughout (eta'' = 0 in roll, pitch)
+      return true;
     };
-    const PredictedState<double> x = predict_over_latency(m, x0, d_p, d_eta, ring, L, T, model_for);
+    const auto rotational = [&](const Vec3<double>&, const Vec3<double>&, const Vec4<double>& u, Vec3<double>* a) {
+      *a = Vec3<double>(0, 0, u(3));  // only the yaw accelerates, so the attitude stays level
+      return true;
+    };
+    const PredictedState<double> x = predict_over_latency(m, x0, d_p, d_eta, ring, L, T, translational, rotational);
     // Closed form, tick by tick from the oldest command: p += v T + a T^2 / 2, v += a T.
     Vec3<double> p = x0.position, v = x0.velocity, eta = x0.euler, eta_dot = x0.euler_rate;
     for (int age = L; age >= 1; --age) {
@@ -106,26 +105,24 @@ TEST(LatencyPredictor, NeverHandsOnANonFiniteOrOutOfDomainState) {
   PredictedState<double> x0;
   x0.euler << 1.38, 0.0, 0.0;  // near the roll domain a_phi = 1.4
   x0.euler_rate << 50.0, 0.0, 0.0;
-  const auto still = [](const Vec4<double>&) {
-    return [](const Vec3<double>&, const Vec3<double>&, Vec3<double>* v_dot, Vec3<double>* eta_ddot) {
-      v_dot->setZero();
-      eta_ddot->setZero();
-      return true;
-    };
+  const auto t = [](const Vec3<double>&, const Vec4<double>&, Vec3<double>* a) {
+    a->setZero();
+    return true;
+  };
+  const auto r = [](const Vec3<double>&, const Vec3<double>&, const Vec4<double>&, Vec3<double>* a) {
+    a->setZero();
+    return true;
   };
   const Vec3<double> zero = Vec3<double>::Zero();
-  const PredictedState<double> x = predict_over_latency(m, x0, zero, zero, ring, 3, 0.004, still);
+  const PredictedState<double> x = predict_over_latency(m, x0, zero, zero, ring, 3, 0.004, t, r);
   EXPECT_TRUE(x.clipped);
   EXPECT_LE(std::abs(x.euler(0)), hp.a_phi);
-  const auto nan_model = [](const Vec4<double>&) {
-    return [](const Vec3<double>&, const Vec3<double>&, Vec3<double>* v_dot, Vec3<double>* eta_ddot) {
-      v_dot->setZero();
-      eta_ddot->setConstant(std::nan(""));
-      return true;
-    };
+  const auto nan_model = [](const Vec3<double>&, const Vec3<double>&, const Vec4<double>&, Vec3<double>* a) {
+    a->setConstant(std::nan(""));
+    return true;
   };
   x0.euler.setZero();
-  const PredictedState<double> y = predict_over_latency(m, x0, zero, zero, ring, 3, 0.004, nan_model);
+  const PredictedState<double> y = predict_over_latency(m, x0, zero, zero, ring, 3, 0.004, t, nan_model);
   EXPECT_TRUE(y.clipped);
   EXPECT_TRUE(all_finite(y.euler_rate));
   EXPECT_EQ(y.euler_rate, x0.euler_rate);  // stopped at the last finite state, the start

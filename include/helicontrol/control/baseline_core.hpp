@@ -351,24 +351,21 @@ template <typename S> class BaselineCore {
     s.euler_rate = rates;
     s.clipped = false;
     if (latency_.on()) {
-      // The DOB-augmented affine model with the command u held: its T_m terms once per tick, the
-      // attitude's sines and cosines once per RK4 stage, shared by both halves.
-      const auto model_for = [this](const Vec4<S>& u) {
-        const AffineRotationalInput<S> in = affine_rotational_input(p_.model, u(0));
-        return [this, u, in](const Vec3<S>& eta, const Vec3<S>& eta_dot, Vec3<S>* v_dot, Vec3<S>* eta_ddot) {
-          const EulerTrig<S> t(eta);
-          // v' = g e3 - (T_m / m) n(eta), the DOB's translational model (method.md §6).
-          *v_dot = Vec3<S>(S(0), S(0), p_.model.g) - (u(0) / p_.model.m) * body_z_in_ned(t);
-          Vec3<S> a_R;
-          Mat3<S> B_R;
-          if (affine_rotational_model(p_.model, make_rotational_state(eta, eta_dot), t, in, &a_R, &B_R) !=
-              ModelStatus::kOk)
-            return false;
-          *eta_ddot = a_R + B_R * u.template tail<3>();  // eta'' = a_R + B_R u_r (method.md §6)
-          return true;
-        };
+      const auto rotational = [this](const Vec3<S>& eta, const Vec3<S>& eta_dot, const Vec4<S>& u, Vec3<S>* acc) {
+        Vec3<S> a_R;
+        Mat3<S> B_R;
+        if (affine_rotational_model(p_.model, make_rotational_state(eta, eta_dot), u(0), &a_R, &B_R) !=
+            ModelStatus::kOk)
+          return false;
+        *acc = a_R + B_R * u.template tail<3>();  // eta'' = a_R + B_R u_r (method.md §6)
+        return true;
       };
-      s = latency_.predict(model_, s, d_p_, d_eta_, model_for);
+      // v' = g e3 - (T_m / m) n(eta), the DOB's translational model (method.md §6).
+      const auto translational = [this](const Vec3<S>& eta, const Vec4<S>& u, Vec3<S>* acc) {
+        *acc = Vec3<S>(S(0), S(0), p_.model.g) - (u(0) / p_.model.m) * body_z_in_ned(EulerTrig<S>(eta));
+        return true;
+      };
+      s = latency_.predict(model_, s, d_p_, d_eta_, translational, rotational);
       if (s.clipped) status |= ControllerStatus::kPredictionClipped;
     }
 

@@ -283,7 +283,7 @@ template <typename S> class DiEnmpcController final : public Controller<S> {
     EulerTrig<S> predicted_trig;
     Mat3<S> predicted_W_inv;
     if (latency_.on()) {
-      x = latency_.predict(model_, x, sigma_chi, sigma_theta, prediction_model());
+      x = latency_.predict(model_, x, sigma_chi, sigma_theta, translational_model(), rotational_model());
       if (x.clipped) status |= ControllerStatus::kPredictionClipped;
       predicted_trig = EulerTrig<S>(x.euler);
       predicted_W_inv = euler_rate_matrix_inverse(predicted_trig);
@@ -442,33 +442,26 @@ template <typename S> class DiEnmpcController final : public Controller<S> {
   /// The predictor's models (control/latency.hpp), those of the EHGO (eq. 34): v' = F_T(C_t) at
   /// the commanded attitude of a ring entry [C_t; C_r] and the predicted heading (method.md §2.2),
   /// eta'' = F_R(Theta, C_r, C_t,1) (method.md §2.1).
-  /// The model of the latency prediction (control/latency.hpp) with the command u = [u_t, u_r]
-  /// held: F_T with the attitude references of u_t and the stage's heading, F_R with the stage's
-  /// attitude and the rotor moment of u_r, which depends on u alone and is evaluated once per
-  /// tick (the observer's models, method.md §2.1, §2.2, without the disturbances).
-  auto prediction_model() const noexcept {
-    return [this](const Vec6<S>& u) {
-      using di_enmpc_detail::box_sincos;
+  auto translational_model() const noexcept {
+    return [this](const Vec3<S>& eta, const Vec6<S>& u, Vec3<S>* acc) {
       const Vec3<S> u_t = u.template head<3>();
-      const Vec3<S> u_r = u.template tail<3>();
-      SinCos<S> phi_c, theta_c, a1s, b1s;
+      using di_enmpc_detail::box_sincos;
+      SinCos<S> phi_c, theta_c;
       box_sincos(u_t, small_t_, &phi_c, &theta_c);
-      box_sincos(u_r, small_r_, &a1s, &b1s);
-      const bool u_finite = all_finite(u_r) && is_finite(u(0));  // rotational_dynamics' input check
-      const Vec3<S> tau = u_finite ? body_moment(model_.p, u_r, FlappingTrig<S>(a1s, b1s), u(0)) : Vec3<S>::Zero();
-      return [this, u_t, phi_c, theta_c, tau, u_finite](const Vec3<S>& eta, const Vec3<S>& eta_dot, Vec3<S>* v_dot,
-                                                         Vec3<S>* eta_ddot) {
-        const EulerTrig<S> t(eta);
-        const bool ok_t = translational_dynamics(model_, u_t, EulerTrig<S>(phi_c, theta_c, t.psi()), v_dot) !=
-                          ModelStatus::kNonFinite;
-        const RotationalTerms<S> terms = rotational_terms(model_, make_rotational_state(eta, eta_dot), t);
-        const bool ok_r = u_finite && terms.status == ModelStatus::kOk;
-        if (ok_r) *eta_ddot = rotational_acceleration(model_, terms, tau);
-        return ok_t && ok_r;
-      };
+      const EulerTrig<S> t(phi_c, theta_c, sincos(eta(2)));
+      return translational_dynamics(model_, u_t, t, acc) != ModelStatus::kNonFinite;
     };
   }
-
+  auto rotational_model() const noexcept {
+    return [this](const Vec3<S>& eta, const Vec3<S>& eta_dot, const Vec6<S>& u, Vec3<S>* acc) {
+      const EulerTrig<S> t(eta);
+      const RotationalTerms<S> terms = rotational_terms(model_, make_rotational_state(eta, eta_dot), t);
+      const Vec3<S> u_r = u.template tail<3>();
+      SinCos<S> a1s, b1s;
+      di_enmpc_detail::box_sincos(u_r, small_r_, &a1s, &b1s);
+      return rotational_dynamics(model_, terms, u_r, FlappingTrig<S>(a1s, b1s), u(0), acc) == ModelStatus::kOk;
+    };
+  }
 
   static bool on_limit(const Vec3<S>& u, const InputBox<S>& box) noexcept {
     for (int i = 0; i < 3; ++i)

@@ -87,26 +87,25 @@ template <typename S> struct Derivative {
 }  // namespace latency_detail
 
 /// Advances `x0` over the last `ticks` commands of `ring` (file comment) with the controller's own
-/// model. `model_for(u)` gives the model with a ring entry u held over its tick: a callable
-/// `(eta, eta_dot, &v_dot, &eta_ddot)` that gives v' and eta'' without the disturbances, as the
-/// controller's observer models them, and false when the model refuses the state. What depends on
-/// u alone (its trigonometry, the rotor moment) is thus evaluated once per tick, not once per RK4
-/// stage. `ticks` = 0 returns x0 unchanged.
-template <typename S, int N, typename ModelFor>
+/// model: `translational(eta, u, &v_dot)` and `rotational(eta, eta_dot, u, &eta_ddot)` give v' and
+/// eta'' at a ring entry u without the disturbances, as the controller's observer models them
+/// (false when the model refuses the state). `ticks` = 0 returns x0 unchanged.
+template <typename S, int N, typename Translational, typename Rotational>
 PredictedState<S> predict_over_latency(const ModelConstants<S>& m, const PredictedState<S>& x0, const Vec3<S>& d_p,
                                        const Vec3<S>& d_eta, const CommandRing<S, N>& ring, int ticks, S T,
-                                       ModelFor&& model_for) noexcept {
+                                       Translational&& translational, Rotational&& rotational) noexcept {
   using D = latency_detail::Derivative<S>;
   PredictedState<S> x = x0;
   const S lim_phi = m.p.a_phi - S(0.01), lim_theta = m.p.a_theta - S(0.01);
   for (int age = ticks; age >= 1; --age) {
-    const auto model = model_for(ring.ago(age));
+    const auto& u = ring.ago(age);
     bool ok = true;
     const auto f = [&](const Vec3<S>& v, const Vec3<S>& eta, const Vec3<S>& eta_dot) {
       D d;
       d.p = v;
       Vec3<S> acc_t = Vec3<S>::Zero(), acc_r = Vec3<S>::Zero();
-      if (!model(eta, eta_dot, &acc_t, &acc_r)) ok = false;
+      if (!translational(eta, u, &acc_t)) ok = false;
+      if (!rotational(eta, eta_dot, u, &acc_r)) ok = false;
       d.v = acc_t + d_p;
       d.eta = eta_dot;
       d.eta_dot = acc_r + d_eta;
@@ -182,10 +181,10 @@ template <typename S, int N> class LatencyCompensator {
   const Command& acted() const noexcept { return commands_.ago(ticks_); }
 
   /// x0 advanced over the commands still to act (predict_over_latency).
-  template <typename ModelFor>
+  template <typename Translational, typename Rotational>
   PredictedState<S> predict(const ModelConstants<S>& m, const PredictedState<S>& x0, const Vec3<S>& d_p,
-                            const Vec3<S>& d_eta, ModelFor&& model_for) const noexcept {
-    return predict_over_latency(m, x0, d_p, d_eta, commands_, ticks_, T_, model_for);
+                            const Vec3<S>& d_eta, Translational&& translational, Rotational&& rotational) const noexcept {
+    return predict_over_latency(m, x0, d_p, d_eta, commands_, ticks_, T_, translational, rotational);
   }
 
  private:

@@ -102,13 +102,6 @@ RotationalTerms<S> rotational_terms(const ModelConstants<S>& m, const Rotational
   return rotational_terms(m, Theta, t, euler_rate_matrix_inverse(t));
 }
 
-/// eta_ddot = W^-1 [J^-1 (tau_b - omega x J omega) - Wdot eta_dot] (method.md §2.1) from the state
-/// terms and a body moment tau_b already evaluated (the rotor moment depends on the inputs alone).
-template <typename S>
-Vec3<S> rotational_acceleration(const ModelConstants<S>& m, const RotationalTerms<S>& terms, const Vec3<S>& tau) noexcept {
-  return terms.W_inv * ((tau - terms.gyroscopic).cwiseProduct(m.inv_inertia) - terms.wdot_rate);
-}
-
 /// Rotational dynamics (method.md §2.1) from the shared state terms and the flapping trigonometry f
 /// of u_r: eta_ddot = W^-1 [J^-1 (tau_b(u_r, T_m) - omega x J omega) - Wdot eta_dot], and on
 /// request dF_R/du_r = W^-1 J^-1 D. Statuses and zero outputs as the overload below (a non-finite
@@ -125,7 +118,8 @@ ModelStatus rotational_dynamics(const ModelConstants<S>& m, const RotationalTerm
   }
   Mat3<S> D;
   const Vec3<S> tau = body_moment(m.p, u_r, f, T_m, dFR_dur ? &D : nullptr);
-  if (F_R) *F_R = rotational_acceleration(m, terms, tau);
+  // eta_ddot = W^-1 [J^-1 (tau_b - omega x J omega) - Wdot eta_dot] (method.md §2.1)
+  if (F_R) *F_R = terms.W_inv * ((tau - terms.gyroscopic).cwiseProduct(m.inv_inertia) - terms.wdot_rate);
   if (dFR_dur) *dFR_dur = terms.W_inv * (m.inv_inertia.asDiagonal() * D);  // W^-1 J^-1 D (method.md §2.1)
   return ModelStatus::kOk;
 }
@@ -242,45 +236,6 @@ template <typename S> HoverTrim<S> hover_trim(const HelicopterParameters<S>& p) 
   return trim;
 }
 
-/// The parts of the baselines' affine rotational model that depend on T_m alone (below).
-template <typename S> struct AffineRotationalInput {
-  Vec3<S> tau0;   ///< [-y_M T_m, l_M T_m, -Q_M(T_m)] + [0, s_T D_QT, 0]
-  Mat3<S> Gamma;  ///< [[-h_T, -Q_M, h_M T_m + K_beta], [0, h_M T_m + K_beta, Q_M], [l_T, y_M T_m, l_M T_m]]
-  bool finite;    ///< T_m is finite
-};
-
-/// AffineRotationalInput at T_m (method.md §6).
-template <typename S>
-AffineRotationalInput<S> affine_rotational_input(const HelicopterParameters<S>& p, S T_m) noexcept {
-  AffineRotationalInput<S> in;
-  in.finite = is_finite(T_m);
-  const S Q_M = main_rotor_torque(p, T_m);
-  in.tau0 = Vec3<S>(-p.y_M * T_m, p.l_M * T_m + p.s_T * p.D_QT, -Q_M);
-  in.Gamma << -p.h_T, -Q_M, p.h_M * T_m + p.K_beta,
-              S(0), p.h_M * T_m + p.K_beta, Q_M,
-              p.l_T, p.y_M * T_m, p.l_M * T_m;
-  return in;
-}
-
-/// Affine rotational model of the baselines (method.md §6) from the sines and cosines t of
-/// Theta's Euler angles and the T_m terms `in` (affine_rotational_input): see below.
-template <typename S>
-ModelStatus affine_rotational_model(const HelicopterParameters<S>& p, const RotationalState<S>& Theta,
-                                    const EulerTrig<S>& t, const AffineRotationalInput<S>& in, Vec3<S>* a_R,
-                                    Mat3<S>* B_R) noexcept {
-  const bool finite = all_finite(Theta) && in.finite;
-  if (!finite || !attitude_in_domain(p, Theta(0), Theta(2))) {
-    a_R->setZero();
-    B_R->setZero();
-    return finite ? ModelStatus::kAttitudeOutOfDomain : ModelStatus::kNonFinite;
-  }
-  const Mat3<S> W_inv = euler_rate_matrix_inverse(t);
-  const Vec3<S> inertia(p.Ixx, p.Iyy, p.Izz);
-  *a_R = euler_acceleration(t, W_inv, inertia, euler_rates(Theta), in.tau0);
-  *B_R = W_inv * (inertia.cwiseInverse().asDiagonal() * in.Gamma);
-  return ModelStatus::kOk;
-}
-
 /// Affine rotational model of the baselines (method.md §6): the first-order expansion at u_r = 0,
 /// eta_ddot ~= a_R + B_R u_r, with tau0 = [-y_M T_m, l_M T_m, -Q_M(T_m)] + [0, s_T D_QT, 0],
 /// Gamma = [[-h_T, -Q_M, h_M T_m + K_beta], [0, h_M T_m + K_beta, Q_M], [l_T, y_M T_m, l_M T_m]],
@@ -288,10 +243,24 @@ ModelStatus affine_rotational_model(const HelicopterParameters<S>& p, const Rota
 template <typename S>
 ModelStatus affine_rotational_model(const HelicopterParameters<S>& p, const RotationalState<S>& Theta, S T_m,
                                     Vec3<S>* a_R, Mat3<S>* B_R) noexcept {
-  if (!(all_finite(Theta) && is_finite(T_m)) || !attitude_in_domain(p, Theta(0), Theta(2)))
-    return affine_rotational_model(p, Theta, EulerTrig<S>(), affine_rotational_input(p, T_m), a_R, B_R);
-  return affine_rotational_model(p, Theta, EulerTrig<S>(euler_angles(Theta)), affine_rotational_input(p, T_m), a_R,
-                                 B_R);
+  const bool finite = all_finite(Theta) && is_finite(T_m);
+  if (!finite || !attitude_in_domain(p, Theta(0), Theta(2))) {
+    a_R->setZero();
+    B_R->setZero();
+    return finite ? ModelStatus::kAttitudeOutOfDomain : ModelStatus::kNonFinite;
+  }
+  const EulerTrig<S> t(euler_angles(Theta));
+  const Mat3<S> W_inv = euler_rate_matrix_inverse(t);
+  const Vec3<S> inertia(p.Ixx, p.Iyy, p.Izz);
+  const S Q_M = main_rotor_torque(p, T_m);
+  const Vec3<S> tau0(-p.y_M * T_m, p.l_M * T_m + p.s_T * p.D_QT, -Q_M);
+  Mat3<S> Gamma;
+  Gamma << -p.h_T, -Q_M, p.h_M * T_m + p.K_beta,
+           S(0), p.h_M * T_m + p.K_beta, Q_M,
+           p.l_T, p.y_M * T_m, p.l_M * T_m;
+  *a_R = euler_acceleration(t, W_inv, inertia, euler_rates(Theta), tau0);
+  *B_R = W_inv * (inertia.cwiseInverse().asDiagonal() * Gamma);
+  return ModelStatus::kOk;
 }
 
 }  // namespace helicontrol
