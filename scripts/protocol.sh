@@ -14,6 +14,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 build=${1:-build-main}
 what=${2:-all}
+bash scripts/install_deps.sh gnuplot-nox  # the suite's and the fronts' plots
 cmake -S . -B "$build" -DCMAKE_BUILD_TYPE=Release -DHELICONTROL_BUILD_TESTS=OFF >/dev/null
 mkdir -p docs/results
 source scripts/splice.sh

@@ -5,7 +5,8 @@
 # largest true-position difference over the flight, its RMSe difference and whether it diverged.
 # The flights: the Table I flight (examples/scenarios/paper_benchmark.json), and protocol v1's
 # e02 (class servos, 1 tick of sensor delay) and e05 (class servos, 2 + 1 ticks of delay) with a
-# computation delay of 1.5 ms added (a substep split in two); the sets: DI-ENMPC tuned and
+# computation delay of 1.5 ms added (a substep split in two), and e02 again without the servos'
+# quantisation (e02-nq); the sets: DI-ENMPC tuned and
 # balanced, ENMPC+DOB balanced, DOB-CSMC balanced; seeds 1-5 of each flight.
 #
 # The bounds, fixed before the first run of this script and written into the record:
@@ -33,10 +34,13 @@ work=$(mktemp -d "${TMPDIR:-/tmp}/helicontrol_substeps.XXXXXX")
 trap 'rm -rf "$work"' EXIT
 
 # One scenario file per flight and N: the flight's JSON with "substeps" (and the delay) set.
-flights="table1 e02 e05"
+# e02-nq: e02 without the servos' quantisation (plant.actuator_quantum 0), which separates the
+# integration's error from the quantiser's rounding (docs/simulation.md, "Substeps").
+flights="table1 e02 e05 e02-nq"
 declare -A source=([table1]=examples/scenarios/paper_benchmark.json
                    [e02]=examples/protocol/v1/evaluation/e02-table1-servos.json
-                   [e05]=examples/protocol/v1/evaluation/e05-latency-3.json)
+                   [e05]=examples/protocol/v1/evaluation/e05-latency-3.json
+                   [e02-nq]=examples/protocol/v1/evaluation/e02-table1-servos.json)
 for f in $flights; do
   for n in 1 2 4 64; do
     /usr/bin/python3 - "${source[$f]}" "$n" "$f" >"$work/$f.$n.json" <<'PY'
@@ -46,6 +50,8 @@ s["substeps"] = int(sys.argv[2])
 s["seeds"] = [1, 2, 3, 4, 5]
 if sys.argv[3] != "table1":
     s.setdefault("plant", {})["computation_delay_s"] = 0.0015
+if sys.argv[3] == "e02-nq":
+    s["plant"]["actuator_quantum"] = [0, 0, 0, 0]
 print(json.dumps(s, indent=1))
 PY
   done
@@ -64,7 +70,10 @@ done
 fly() {
   read -r f n c p seed <<<"$1"
   local dir="$work/run.$f.$n.$c.$p.$seed"
-  "$sim" run --scenario "$work/$f.$n.json" --controller "$c" --preset "$p" --seed "$seed" --out "$dir" >/dev/null
+  # Exit code 1 is a diverged run (its files are written and compared); anything else is an error.
+  local rc=0
+  "$sim" run --scenario "$work/$f.$n.json" --controller "$c" --preset "$p" --seed "$seed" --out "$dir" >/dev/null || rc=$?
+  [ "$rc" -le 1 ]
 }
 export -f fly
 export work sim
