@@ -158,6 +158,30 @@ TEST_F(CliErrors, CampaignNamesAMissingFileAndChecksItsOutBeforeFlying) {
                  file_ / "sub");
 }
 
+TEST_F(CliErrors, ObjectiveNamesABadSetAndAMissingProtocol) {
+  Outcome o = sim("objective --set di-enmpc/no-such-preset");
+  EXPECT_EQ(o.exit_code, 2) << o.err;
+  EXPECT_NE(o.err.find("no-such-preset"), std::string::npos) << o.err;
+  const fs::path missing = dir_ / "no-protocol";
+  expect_refused(sim("objective --set di-enmpc/balanced --protocol " + q(missing)), 2, missing);
+}
+
+TEST_F(CliErrors, ObjectiveEvaluatesTheTrainingRuns) {
+  // One evaluation of the shipped protocol's objective: its 64 training runs (8 flights on 8
+  // corner plants, docs/protocol.md), the parts printed with the time it took.
+  const fs::path out = dir_ / "objective.txt";
+  const Outcome o = sim("objective --set dob-csmc/balanced --threads 2 --protocol " +
+                            q(kSource + "/examples/protocol/v1"),
+                        q(out));
+  EXPECT_EQ(o.exit_code, 0) << o.err;
+  std::ifstream in(out);
+  std::string line;
+  std::getline(in, line);
+  EXPECT_EQ(line.rfind("objective dob-csmc/balanced w 0.1: J ", 0), 0u) << line;
+  EXPECT_NE(line.find("of 64 runs diverged"), std::string::npos) << line;
+  EXPECT_NE(line.find("s per evaluation"), std::string::npos) << line;
+}
+
 TEST_F(CliErrors, MergeNamesAMissingPartAndAnOutBelowAFile) {
   const fs::path missing = dir_ / "missing.json";
   expect_refused(sim("merge " + q(missing) + " --out " + q(dir_ / "out")), 2, missing);
