@@ -74,20 +74,6 @@ class RateLimitCounter {
   std::int64_t ticks_ = 0;
 };
 
-/// Time (s) on a limit of stored rows (OnLimitCounter over them).
-inline double time_on_limit(const std::vector<LogRow<double>>& rows, const InputBox4& box, double T) {
-  OnLimitCounter n(box);
-  for (const LogRow<double>& r : rows) n.record(r);
-  return n.seconds(T);
-}
-
-/// Time (s) on a rate limit of stored rows (RateLimitCounter over them).
-inline double time_on_rate_limit(const std::vector<LogRow<double>>& rows, double T) {
-  RateLimitCounter n;
-  for (const LogRow<double>& r : rows) n.record(r);
-  return n.seconds(T);
-}
-
 /// The slew scales of the protocol's effort: the class's servo rate limits (servo_class_defaults()).
 inline Vec4<double> effort_scales() { return PlantParameters<double>::servo_class_defaults().actuator_rate_limit; }
 

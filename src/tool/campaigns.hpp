@@ -215,8 +215,7 @@ inline nlohmann::json run_campaign(const CampaignFile& f, int threads, int shard
   for (int i = shard; i < f.runs; i += shard_count) indices.push_back(i);
   std::vector<nlohmann::json> records(indices.size());
   Progress progress(f.name, static_cast<int>(indices.size()));
-  const int workers = std::max(1, std::min(threads, static_cast<int>(indices.size())));
-  parallel_for_workers(static_cast<int>(indices.size()), workers, [&](int n, int /*worker*/) {
+  parallel_for(static_cast<int>(indices.size()), threads, [&](int n) {
     const int i = indices[static_cast<std::size_t>(n)];
     SampledUncertainty<double> u;
     const Scenario<double> s = sample_scenario(f.base.scenario, f.distribution, f.seed, static_cast<std::uint64_t>(i), &u);
@@ -411,8 +410,7 @@ inline nlohmann::json run_roa(const std::vector<ControllerSet>& sets, int thread
     const int cells = nx * ny * static_cast<int>(sets.size());
     std::vector<RunOutcome> outcomes(static_cast<std::size_t>(cells));
     Progress progress("roa " + grid.name, cells);
-    const int workers = std::max(1, std::min(threads, cells));
-    parallel_for_workers(cells, workers, [&](int n, int /*worker*/) {
+    parallel_for(cells, threads, [&](int n) {
       const int c = n / (nx * ny), ij = n % (nx * ny), i = ij % nx, j = ij / nx;
       Scenario<double> s = roa_base();
       grid.apply(grid.xs[static_cast<std::size_t>(i)], grid.ys[static_cast<std::size_t>(j)], &s);

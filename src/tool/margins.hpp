@@ -198,8 +198,7 @@ inline bool run_margins(const ScenarioFile& file, const MarginOptions& o, nlohma
   const int total = static_cast<int>(n_points * n_sets * n_seeds);
   std::vector<MarginFlight> flights(static_cast<std::size_t>(total));
   Progress progress("margins", total);
-  const int workers = std::max(1, std::min(o.threads, total));
-  parallel_for_workers(total, workers, [&](int n, int /*worker*/) {
+  parallel_for(total, o.threads, [&](int n) {
     const std::size_t i = static_cast<std::size_t>(n);
     const MarginPoint& p = points[i / (n_sets * n_seeds)];
     const ControllerSet& set = o.sets[(i / n_seeds) % n_sets];

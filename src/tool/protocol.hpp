@@ -105,8 +105,7 @@ inline std::vector<RunScore> fly_runs(const std::vector<TrainingRun>& runs, cons
                                       int threads) {
   std::vector<RunScore> out(runs.size());
   const InputBox4 box = input_box(params);
-  const int workers = std::max(1, std::min(threads, static_cast<int>(runs.size())));
-  parallel_for_workers(static_cast<int>(runs.size()), workers, [&](int i, int /*worker*/) {
+  parallel_for(static_cast<int>(runs.size()), threads, [&](int i) {
     const TrainingRun& run = runs[static_cast<std::size_t>(i)];
     RunScore& s = out[static_cast<std::size_t>(i)];
     ConfigError e;

@@ -65,9 +65,8 @@ inline bool run_suite(const std::vector<ScenarioFile>& flights, const std::vecto
       for (std::size_t s = 0; s < flights[f].scenario.seeds.size(); ++s, ++index)
         if (static_cast<int>(index % static_cast<std::size_t>(count)) == shard) items.push_back({f, c, s});
   std::vector<SuiteOutcome> out(items.size());
-  const int workers = std::max(1, std::min(threads, static_cast<int>(items.size())));
   Progress progress("suite", static_cast<int>(items.size()));
-  parallel_for_workers(static_cast<int>(items.size()), workers, [&](int n, int /*worker*/) {
+  parallel_for(static_cast<int>(items.size()), threads, [&](int n) {
     const Item& it = items[static_cast<std::size_t>(n)];
     const Scenario<double>& s = flights[it.flight].scenario;
     out[static_cast<std::size_t>(n)] = fly_suite_item(s, s.seeds[it.seed], sets[it.set].params);

@@ -1,5 +1,6 @@
 // The rows of a closed-loop run and what receives them: a preallocated log exportable as CSV with
-// a header row (FlightLog), nothing (NoRows), or several receivers in turn (RowTee).
+// a header row (FlightLog), a log when there is one (OptionalLog), nothing (NoRows), or several
+// receivers in turn (RowTee).
 //
 // A row sink is any object with
 //   void begin(const Controller<S>& c)   a run starts (c is the controller that flies it)

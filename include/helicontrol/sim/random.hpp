@@ -35,8 +35,8 @@
 #include <limits>
 
 // Keeps the rare paths of Rng::normal() out of line (GCC, Clang), so that its fast path stays
-// small enough to be inlined into the callers and saves no registers (measured: 48 instead of 66
-// instructions per deviate in a loop of normal() calls with GCC 12 -O3).
+// small enough to be inlined into the callers and saves no registers (inlined with GCC 12 -O3,
+// they made it dearer; docs/performance/callgrind_tick.txt profiles its callers).
 #if defined(__GNUC__)
 #define HELICONTROL_RNG_NOINLINE __attribute__((noinline))
 #else
@@ -302,7 +302,7 @@ class Rng {
   /// detail::ZigguratTable). One attempt: w = next_u64(), layer i = w & 127, sign = bit 7 of w,
   /// x = U x[i] with U = (w >> 11) 2^-53 (uniform()'s value for w). x < x[i+1] (the rectangle under
   /// the curve) is returned at once; otherwise normal_outside_rectangle() decides. A deviate
-  /// consumes one word in 97.2 % of the calls and about 1.04 words on average.
+  /// consumes one word in 97.2 % of the calls (tests/environment/test_random.cpp), a few more in the rest.
   double normal() noexcept {
     const detail::ZigguratTable& z = detail::ziggurat_table();
     const std::uint64_t w = next_u64();

@@ -55,9 +55,10 @@ constexpr int kMaxCommandDelayTicks = 8;
 
 template <typename S> struct SimulationConfig {
   S control_period = S(0.004);  ///< T, s (250 Hz)
-  /// RK4 plant steps per control tick. 1 (one RK4 step of 4 ms): the truth it integrates differs
-  /// from a 64-substep integration by far less than the sensors' noise (docs/simulation.md,
-  /// "Substeps"; scripts/substep_accuracy.sh); 4 gives 1 kHz.
+  /// RK4 plant steps per control tick. 1 (one RK4 step of 4 ms): on a plant continuous in its
+  /// input it stays within 0.25 um of a 64-substep integration; with quantised servos every step
+  /// size differs by millimetres through the quantiser's rounding (docs/simulation.md,
+  /// "Substeps"; scripts/substep_accuracy.sh). 4 gives 1 kHz.
   int substeps = 1;
   std::int64_t ticks = 2500;    ///< run length in ticks
   std::uint64_t seed = 1;       ///< the run's seed: wind and sensor streams derive from it
