@@ -53,8 +53,13 @@ foreach(binary test_model test_control)
 endforeach()
 helicontrol_add_test_binary(test_estimate estimate)
 helicontrol_add_test_binary(test_plan plan)
-helicontrol_add_test_binary(test_tool tool)
-if(TARGET heli-sim)
+# The tools' tests link the heli-sim library (src/CMakeLists.txt): the controller table's
+# built-in registrations and the command line live there.
+if(TARGET helicontrol_sim)
+  helicontrol_add_test_binary(test_tool tool)
+  target_link_libraries(test_tool PRIVATE helicontrol_sim)
+endif()
+if(TARGET heli-sim AND TARGET test_tool)
   # tool/test_cli_errors.cpp runs the built tools as subprocesses (their file and directory errors).
   target_compile_definitions(test_tool PRIVATE HELICONTROL_HELI_SIM="$<TARGET_FILE:heli-sim>"
                              HELICONTROL_HELI_REPLAY="$<TARGET_FILE:heli-replay>")
@@ -64,15 +69,15 @@ helicontrol_add_test_binary(test_safety safety)
 # The floors of include/helicontrol (docs/architecture.md): no header includes a higher floor.
 helicontrol_add_test_binary(test_layering layering)
 # The Table I regression guard: the whole benchmark, so under its own label (ctest -L benchmark).
-helicontrol_add_test_binary(test_benchmark benchmark benchmark)
-if(TARGET test_benchmark)
-  target_link_libraries(test_benchmark PRIVATE Threads::Threads)
+if(TARGET helicontrol_sim)
+  helicontrol_add_test_binary(test_benchmark benchmark benchmark)
+  target_link_libraries(test_benchmark PRIVATE helicontrol_sim Threads::Threads)
 endif()
 # The evaluation suite's guard on fresh seeds (docs/protocol.md, "Guard"): minutes, so opt-in
 # (ctest -L protocol), never in the default run.
-helicontrol_add_test_binary(test_protocol protocol protocol)
-if(TARGET test_protocol)
-  target_link_libraries(test_protocol PRIVATE Threads::Threads)
+if(TARGET helicontrol_sim)
+  helicontrol_add_test_binary(test_protocol protocol protocol)
+  target_link_libraries(test_protocol PRIVATE helicontrol_sim Threads::Threads)
 endif()
 
 add_subdirectory(package)

@@ -25,10 +25,10 @@ namespace helicontrol::tool {
 // ---- campaign files -------------------------------------------------------------------------
 
 struct ControllerSet {
-  ControllerKind kind;
+  ControllerId controller;
   std::string preset;
   ControllerParameters params;
-  std::string id() const { return std::string(controller_name(kind)) + "/" + preset; }
+  std::string id() const { return std::string(controller_name(controller)) + "/" + preset; }
 };
 
 /// Gain sets named "CONTROLLER/PRESET" (as the command line names them), appended to *sets; false
@@ -36,9 +36,9 @@ struct ControllerSet {
 inline bool parse_set_ids(const std::vector<std::string>& ids, std::vector<ControllerSet>* sets, std::string* error) {
   for (const std::string& id : ids) {
     const std::size_t slash = id.find('/');
-    ControllerSet c{ControllerKind::kDiEnmpc, "", {}};
-    if (slash == std::string::npos || !controller_from_name(id.substr(0, slash), &c.kind) ||
-        !preset_parameters(c.kind, id.substr(slash + 1), &c.params)) {
+    ControllerSet c{nullptr, "", {}};
+    if (slash == std::string::npos || !controller_from_name(id.substr(0, slash), &c.controller) ||
+        !preset_parameters(c.controller, id.substr(slash + 1), &c.params)) {
       *error = "\"" + id + "\" is not CONTROLLER/PRESET of a known preset";
       return false;
     }
@@ -48,11 +48,11 @@ inline bool parse_set_ids(const std::vector<std::string>& ids, std::vector<Contr
   return true;
 }
 
-/// Every flying gain set: DI-ENMPC paper-fixed and tuned, both baselines paper and tuned.
+/// Every flying gain set of Table I: its rows but the presets known not to fly (DI-ENMPC paper).
 inline std::vector<ControllerSet> default_controller_sets() {
   std::vector<ControllerSet> v;
   for (const auto& [k, p] : table1_sets()) {
-    if (k == ControllerKind::kDiEnmpc && p == "paper") continue;  // diverges in 1.4 s (docs/results.md)
+    if (!find_preset(k, p)->flies) continue;  // DI-ENMPC paper diverges in 1.4 s (docs/results.md)
     ControllerSet c{k, p, {}};
     preset_parameters(k, p, &c.params);
     v.push_back(c);
@@ -137,7 +137,7 @@ inline bool load_campaign_file(const std::string& path, CampaignFile* out, JsonE
       for (std::size_t i = 0; i < list.size(); ++i) {
         ControllerSpec spec;
         if (controller_spec_from_json(list[i], "controllers[" + std::to_string(i) + "]", &spec, errors))
-          f.controllers.push_back({spec.kind, spec.preset, spec.parameters});
+          f.controllers.push_back({spec.controller, spec.preset, spec.parameters});
       }
     }
   }

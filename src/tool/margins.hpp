@@ -383,8 +383,8 @@ inline bool margins_plot_files(const std::filesystem::path& dir, const nlohmann:
   const nlohmann::json& sets = record["sets"];
   for (const auto& [sweep, label, range] : sweeps) {
     if (sets.empty() || !sets.begin().value().contains(sweep)) continue;
-    std::vector<ControllerKind> kinds;  // one panel per controller with a set in the record
-    for (ControllerKind k : all_controllers())
+    std::vector<ControllerId> kinds;  // one panel per controller with a set in the record
+    for (ControllerId k : all_controllers())
       for (auto it = sets.begin(); it != sets.end(); ++it)
         if (it.key().rfind(std::string(controller_name(k)) + "/", 0) == 0) {
           kinds.push_back(k);
@@ -394,7 +394,7 @@ inline bool margins_plot_files(const std::filesystem::path& dir, const nlohmann:
           std::to_string(kinds.size()) + " title 'RMSe against " + label + " (points where every seed converged)'\n";
     gp += std::string("set xrange ") + range + "\n";
     if (std::string(sweep) == "rate") gp += "set logscale x\n";
-    for (ControllerKind k : kinds) {
+    for (ControllerId k : kinds) {
       std::string plot;
       for (auto it = sets.begin(); it != sets.end(); ++it) {
         const std::string id = it.key();

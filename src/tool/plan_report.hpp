@@ -25,7 +25,7 @@
 #include <nlohmann/json.hpp>
 
 #include "helicontrol/sim/scenario.hpp"
-#include "tool/controllers.hpp"
+#include "tool/controller_registry.hpp"
 
 namespace helicontrol::tool {
 
@@ -42,20 +42,12 @@ struct PlanLimits {
 inline PlanLimits plan_limits(const ControllerParameters& p, const Scenario<double>& s) {
   PlanLimits l;
   l.plant_tilt = s.max_tilt;
-  l.controller = controller_name(p.kind);
-  if (p.kind == ControllerKind::kDiEnmpc) {
-    const Vec3<double> M = p.di_enmpc.M_t_effective();
-    l.thrust_max = M(0);
-    l.roll_max = M(1);
-    l.pitch_max = M(2);
-    l.thrust_min = p.di_enmpc.T_min();
-  } else {
-    const BaselineCoreParameters<double>& b = p.kind == ControllerKind::kEnmpc
-                                                  ? static_cast<const BaselineCoreParameters<double>&>(p.enmpc)
-                                                  : static_cast<const BaselineCoreParameters<double>&>(p.dob_csmc);
-    l.thrust_max = b.M_t;
-    l.thrust_min = b.T_min();
-  }
+  l.controller = controller_name(p.controller);
+  const InputLimits box = input_limits(p);
+  l.thrust_max = box.M_t;
+  l.thrust_min = box.T_min;
+  l.roll_max = box.roll_max;
+  l.pitch_max = box.pitch_max;
   return l;
 }
 

@@ -2,7 +2,7 @@
 // `latency_ticks`, read into every controller kind, refused out of [0, 8] with its path.
 #include <gtest/gtest.h>
 
-#include "tool/controllers.hpp"
+#include "tool/controller_registry.hpp"
 
 namespace {
 

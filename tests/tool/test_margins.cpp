@@ -5,6 +5,9 @@
 // once it is told the delay.
 #include <gtest/gtest.h>
 
+#include "helicontrol/control/di_enmpc.hpp"
+#include "helicontrol/control/dob_csmc.hpp"
+#include "helicontrol/control/enmpc_dob.hpp"
 #include "tool/margins.hpp"
 
 namespace {
@@ -57,8 +60,8 @@ TEST(MarginGrid, RateAndEffectivenessScaleTheClassServosAndTheInputs) {
 
 TEST(MarginGrid, TheControllersAreToldWhatTheModeSays) {
   const Scenario<double> base = Scenario<double>::paper_benchmark();
-  ControllerSet set{ControllerKind::kDiEnmpc, "tuned", {}};
-  ASSERT_TRUE(preset_parameters(set.kind, set.preset, &set.params));
+  ControllerSet set{find_controller("di-enmpc"), "tuned", {}};
+  ASSERT_TRUE(preset_parameters(set.controller, set.preset, &set.params));
   const std::vector<MarginPoint> d = points_of("delay", base);
   const MarginPoint& late = d[4 * 3 + 2];  // 3.5 ticks: 2 sensor, 1 command, T/2 computation
   MarginCompensation none, fixed{MarginCompensation::Mode::kFixed, 2}, matched{MarginCompensation::Mode::kMatched, 0};
@@ -66,7 +69,7 @@ TEST(MarginGrid, TheControllersAreToldWhatTheModeSays) {
   EXPECT_EQ(latency_ticks(margin_parameters(set, late, fixed)), 2);
   const ControllerParameters m = margin_parameters(set, late, matched);
   EXPECT_EQ(latency_ticks(m), 4);  // 3 whole ticks, the computation delay counted as one more
-  EXPECT_EQ(m.di_enmpc.latency_servo_tau, base.actuator_tau);  // told a delay: the servo lags too
+  EXPECT_EQ(m.as<DiEnmpcParameters<double>>().latency_servo_tau, base.actuator_tau);  // told a delay: the servo lags too
   EXPECT_EQ(latency_ticks(margin_parameters(set, d[0], matched)), 0);
   EXPECT_EQ(latency_ticks(margin_parameters(set, d[1], matched)), 1);  // a quarter tick: told one
   for (const MarginPoint& p : points_of("estimate", base))  // told d-1, d, d+1 whatever the mode
@@ -155,8 +158,8 @@ TEST(Margins, TimeOnTheRateLimitComesFromTheLog) {
   Scenario<double> s = Scenario<double>::paper_benchmark();
   s.duration_s = 45;
   s.seeds = {1};
-  ControllerSet set{ControllerKind::kEnmpc, "paper", {}};
-  ASSERT_TRUE(preset_parameters(set.kind, set.preset, &set.params));
+  ControllerSet set{find_controller("enmpc"), "paper", {}};
+  ASSERT_TRUE(preset_parameters(set.controller, set.preset, &set.params));
   EXPECT_EQ(fly_set(s, set.params, 1)[0].time_on_rate_limit_s, 0.0);
   s.actuator_rate_limit = 0.1 * PlantParameters<double>::servo_class_defaults().actuator_rate_limit;
   FlightLog<double> log(s.ticks());

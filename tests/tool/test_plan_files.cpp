@@ -43,7 +43,7 @@ TEST(PlanFiles, EveryExamplePlanFliesWithEveryControllerAndEndsAtItsLastPoint) {
     EXPECT_LT(last.velocity.norm(), 1e-9) << file;
     EXPECT_LT(ref(f.scenario.ticks() - static_cast<std::int64_t>(5.0 / f.scenario.control_period)).velocity.norm(), 1e-9)
         << file;
-    for (ControllerKind kind : {ControllerKind::kDiEnmpc, ControllerKind::kEnmpc, ControllerKind::kDobCsmc}) {
+    for (ControllerId kind : {find_controller("di-enmpc"), find_controller("enmpc"), find_controller("dob-csmc")}) {
       ControllerParameters p;
       ASSERT_TRUE(preset_parameters(kind, "tuned", &p));
       FlightLog<double> log(f.scenario.ticks());
@@ -65,7 +65,7 @@ TEST(PlanFiles, EveryExamplePlanFliesWithEveryControllerAndEndsAtItsLastPoint) {
 TEST(PlanFiles, NoExamplePlanExceedsTheTunedControllersLimits) {
   for (const char* file : kPlanExamples) {
     const ScenarioFile f = load(file);
-    for (ControllerKind kind : {ControllerKind::kDiEnmpc, ControllerKind::kEnmpc, ControllerKind::kDobCsmc}) {
+    for (ControllerId kind : {find_controller("di-enmpc"), find_controller("enmpc"), find_controller("dob-csmc")}) {
       ControllerParameters p;
       ASSERT_TRUE(preset_parameters(kind, "tuned", &p));
       const PlanReport r = analyse_plan(f.scenario, plan_limits(p, f.scenario));
@@ -86,7 +86,7 @@ TEST(PlanFiles, AnAggressivePlanIsFlaggedWithTheLimitItBreaks) {
                          &e);
   ASSERT_TRUE(e.empty()) << e.text();
   ControllerParameters p;
-  ASSERT_TRUE(preset_parameters(ControllerKind::kDiEnmpc, "tuned", &p));
+  ASSERT_TRUE(preset_parameters(find_controller("di-enmpc"), "tuned", &p));
   const PlanLimits lim = plan_limits(p, f.scenario);
   const PlanReport r = analyse_plan(f.scenario, lim);
   EXPECT_NEAR(r.horizontal_acceleration.value, 6.0, 1e-3);  // the leg is timed by the acceleration limit

@@ -120,7 +120,7 @@ TEST(ProtocolObjective, WorstCornerMeansAndPenaltiesByHand) {
 }
 
 TEST(ProtocolTuning, EveryControllerStartsFromItsPaperGainsToldOneTick) {
-  for (ControllerKind k : all_controllers()) {
+  for (ControllerId k : all_controllers()) {
     const ControllerParameters p = protocol_start(k);
     EXPECT_EQ(latency_ticks(p), 1) << controller_name(k);
     EXPECT_TRUE(validate(p).ok()) << validate(p).message();

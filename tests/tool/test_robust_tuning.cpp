@@ -33,12 +33,12 @@ TEST(RobustTuning, CornerPlantsChangeOnlyHubStiffnessAndLags) {
 
 TEST(RobustTuning, TheSearchSpaceOfPaperFixedAndWhatRefinedAdds) {
   ControllerParameters p;
-  ASSERT_TRUE(preset_parameters(ControllerKind::kDiEnmpc, "paper-fixed", &p));
+  ASSERT_TRUE(preset_parameters(find_controller("di-enmpc"), "paper-fixed", &p));
   std::vector<std::string> keys;
   for (const Knob& k : search_knobs(p)) keys.push_back(k.key);
   EXPECT_EQ(keys, (std::vector<std::string>{"eps_t", "eps_r", "eps2_z", "eps2_xy", "eps3", "eps4", "alpha_t_xy",
                                             "alpha_thrust", "alpha_r"}));
-  ASSERT_TRUE(preset_parameters(ControllerKind::kDiEnmpc, "refined", &p));
+  ASSERT_TRUE(preset_parameters(find_controller("di-enmpc"), "refined", &p));
   keys.clear();
   for (const Knob& k : search_knobs(p)) keys.push_back(k.key);
   EXPECT_EQ(keys.size(), 13u);  // no K_beta_model: refined leaves the hub stiffness out
@@ -46,17 +46,17 @@ TEST(RobustTuning, TheSearchSpaceOfPaperFixedAndWhatRefinedAdds) {
 }
 
 TEST(RobustTuning, RobustnessPresetsResolveButAreNotTableOneRows) {
-  EXPECT_EQ(preset_names(ControllerKind::kDiEnmpc), (std::vector<std::string>{"paper", "paper-fixed", "tuned"}));
-  EXPECT_EQ(preset_names(ControllerKind::kEnmpc), (std::vector<std::string>{"paper", "tuned"}));
+  EXPECT_EQ(preset_names(find_controller("di-enmpc")), (std::vector<std::string>{"paper", "paper-fixed", "tuned"}));
+  EXPECT_EQ(preset_names(find_controller("enmpc")), (std::vector<std::string>{"paper", "tuned"}));
   EXPECT_EQ(table1_sets().size(), 7u);
-  for (ControllerKind k : {ControllerKind::kDiEnmpc, ControllerKind::kEnmpc, ControllerKind::kDobCsmc})
+  for (ControllerId k : {find_controller("di-enmpc"), find_controller("enmpc"), find_controller("dob-csmc")})
     for (const std::string& n : robustness_preset_names(k)) {
       ControllerParameters p;
       ASSERT_TRUE(preset_parameters(k, n, &p)) << n;
       EXPECT_TRUE(validate(p).ok()) << controller_name(k) << "/" << n << ": " << validate(p).message();
     }
   ControllerParameters p;
-  EXPECT_FALSE(preset_parameters(ControllerKind::kEnmpc, "refined", &p));
+  EXPECT_FALSE(preset_parameters(find_controller("enmpc"), "refined", &p));
 }
 
 TEST(RobustTuning, WorstOverPlantsIsAtLeastTheMean) {
@@ -65,7 +65,7 @@ TEST(RobustTuning, WorstOverPlantsIsAtLeastTheMean) {
   t.seeds = {101};
   const std::vector<Scenario<double>> plants = corner_plants(t);
   ControllerParameters p;
-  ASSERT_TRUE(preset_parameters(ControllerKind::kEnmpc, "paper", &p));
+  ASSERT_TRUE(preset_parameters(find_controller("enmpc"), "paper", &p));
   const double worst = multi_plant_objective(plants, p, 1, PlantAggregate::kWorst);
   const double mean = multi_plant_objective(plants, p, 1, PlantAggregate::kMean);
   EXPECT_GE(worst, mean);

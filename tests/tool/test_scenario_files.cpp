@@ -5,7 +5,7 @@
 
 #include <gtest/gtest.h>
 
-#include "tool/controllers.hpp"
+#include "tool/controller_registry.hpp"
 #include "tool/scenario_json.hpp"
 
 namespace {
@@ -144,7 +144,7 @@ TEST(ControllerSections, PresetsAndGainsAreCheckedWithTheirPath) {
 }
 
 TEST(ControllerSections, KnobsReadBackWhatTheyWrite) {
-  for (ControllerKind k : {ControllerKind::kDiEnmpc, ControllerKind::kEnmpc, ControllerKind::kDobCsmc}) {
+  for (ControllerId k : {find_controller("di-enmpc"), find_controller("enmpc"), find_controller("dob-csmc")}) {
     ControllerParameters p;
     ASSERT_TRUE(preset_parameters(k, "paper", &p));
     for (const Knob& knob : knobs(k)) {

@@ -12,6 +12,9 @@
 #include <string>
 #include <vector>
 
+#include "helicontrol/control/di_enmpc.hpp"
+#include "helicontrol/control/dob_csmc.hpp"
+#include "helicontrol/control/enmpc_dob.hpp"
 #include "tool/campaigns.hpp"
 
 namespace {
@@ -19,36 +22,36 @@ namespace {
 using namespace helicontrol;
 using namespace helicontrol::tool;
 
-TEST(ControllerTable, EveryKindHasItsEntryAndEveryPresetIsValid) {
-  ASSERT_EQ(controller_table().size(), 3u);
-  for (ControllerKind k : all_controllers()) {
-    EXPECT_EQ(controller_entry(k).kind, k);
-    ControllerKind back;
-    ASSERT_TRUE(controller_from_name(controller_name(k), &back));
-    EXPECT_EQ(back, k);
-    const ControllerEntry& e = controller_entry(k);
-    for (const char* start : {e.tuning_start.preset, e.robust_start.preset}) {
+TEST(ControllerTable, EveryControllerIsFoundByItsNameAndEveryTuningStartIsAPreset) {
+  ASSERT_EQ(all_controllers().size(), 3u);
+  for (ControllerId k : all_controllers()) {
+    EXPECT_EQ(find_controller(controller_name(k)), k);
+    for (const TuningStart* start : {&k->tuning_start, &k->robust_start}) {
+      if (start->preset.empty()) continue;  // not part of that tuning
       ControllerParameters p;
-      EXPECT_TRUE(preset_parameters(k, start, &p)) << controller_name(k) << "/" << start;
+      EXPECT_TRUE(preset_parameters(k, start->preset, &p)) << controller_name(k) << "/" << start->preset;
+      EXPECT_EQ(p.controller, k);
+      EXPECT_TRUE(validate(p).ok()) << controller_name(k) << "/" << start->preset << ": " << validate(p).message();
     }
   }
+  EXPECT_EQ(find_controller("no-such-controller"), nullptr);
 }
 
 // The generated header's C++ comes from the same member path as the knob's accessor.
 TEST(ControllerTable, TheHeaderCodeNamesTheParameterTheKnobSets) {
-  for (ControllerKind k : all_controllers())
+  for (ControllerId k : all_controllers())
     for (const Knob& knob : knobs(k)) {
       EXPECT_EQ(knob.cpp.rfind("p.", 0), 0u) << knob.key;
       EXPECT_NE(knob.cpp.find("%.17g"), std::string::npos) << knob.key;
     }
-  const auto find = [](ControllerKind k, const std::string& key) -> const Knob& {
+  const auto find = [](ControllerId k, const std::string& key) -> const Knob& {
     for (const Knob& knob : knobs(k))
       if (key == knob.key) return knob;
     throw std::logic_error("no knob " + key);
   };
-  EXPECT_EQ(find(ControllerKind::kDiEnmpc, "eps4").cpp, "p.observer.eps4 = S(%.17g);");
-  EXPECT_EQ(find(ControllerKind::kEnmpc, "L_p").cpp, "p.dob.L_p = S(%.17g);");
-  EXPECT_EQ(find(ControllerKind::kDiEnmpc, "alpha_r").cpp, "p.alpha_r = Vec3<S>::Constant(S(%.17g));");
+  EXPECT_EQ(find(find_controller("di-enmpc"), "eps4").cpp, "p.observer.eps4 = S(%.17g);");
+  EXPECT_EQ(find(find_controller("enmpc"), "L_p").cpp, "p.dob.L_p = S(%.17g);");
+  EXPECT_EQ(find(find_controller("di-enmpc"), "alpha_r").cpp, "p.alpha_r = Vec3<S>::Constant(S(%.17g));");
 }
 
 // Every knob sets the parameter it documents and nothing else. The parameters are read here
@@ -56,55 +59,57 @@ TEST(ControllerTable, TheHeaderCodeNamesTheParameterTheKnobSets) {
 // wrong element (as alpha_t_xy once did: T_m's and φ_d's instead of φ_d's and θ_d's) fails.
 using Reader = std::function<std::vector<double>(const ControllerParameters&)>;
 
-const std::map<std::string, Reader>& documented_parameters(ControllerKind k) {
+const std::map<std::string, Reader>& documented_parameters(ControllerId k) {
   using V = std::vector<double>;
   static const std::map<std::string, Reader> di = {
-      {"eps_t", [](const ControllerParameters& p) { return V{p.di_enmpc.eps_t}; }},
-      {"eps_r", [](const ControllerParameters& p) { return V{p.di_enmpc.eps_r}; }},
-      {"eps2_z", [](const ControllerParameters& p) { return V{p.di_enmpc.eps2_z}; }},
-      {"eps2_xy", [](const ControllerParameters& p) { return V{p.di_enmpc.eps2_xy}; }},
-      {"eps3", [](const ControllerParameters& p) { return V{p.di_enmpc.eps3}; }},
-      {"eps4", [](const ControllerParameters& p) { return V{p.di_enmpc.observer.eps4}; }},
-      {"alpha_t_xy", [](const ControllerParameters& p) { return V{p.di_enmpc.alpha_t(1), p.di_enmpc.alpha_t(2)}; }},
-      {"alpha_thrust", [](const ControllerParameters& p) { return V{p.di_enmpc.alpha_t(0)}; }},
+      {"eps_t", [](const ControllerParameters& p) { return V{p.as<DiEnmpcParameters<double>>().eps_t}; }},
+      {"eps_r", [](const ControllerParameters& p) { return V{p.as<DiEnmpcParameters<double>>().eps_r}; }},
+      {"eps2_z", [](const ControllerParameters& p) { return V{p.as<DiEnmpcParameters<double>>().eps2_z}; }},
+      {"eps2_xy", [](const ControllerParameters& p) { return V{p.as<DiEnmpcParameters<double>>().eps2_xy}; }},
+      {"eps3", [](const ControllerParameters& p) { return V{p.as<DiEnmpcParameters<double>>().eps3}; }},
+      {"eps4", [](const ControllerParameters& p) { return V{p.as<DiEnmpcParameters<double>>().observer.eps4}; }},
+      {"alpha_t_xy", [](const ControllerParameters& p) { return V{p.as<DiEnmpcParameters<double>>().alpha_t(1), p.as<DiEnmpcParameters<double>>().alpha_t(2)}; }},
+      {"alpha_thrust", [](const ControllerParameters& p) { return V{p.as<DiEnmpcParameters<double>>().alpha_t(0)}; }},
       {"alpha_r",
-       [](const ControllerParameters& p) { return V{p.di_enmpc.alpha_r(0), p.di_enmpc.alpha_r(1), p.di_enmpc.alpha_r(2)}; }},
-      {"K_beta_model", [](const ControllerParameters& p) { return V{p.di_enmpc.model.K_beta}; }},
-      {"tilt_thrust_fraction", [](const ControllerParameters& p) { return V{p.di_enmpc.tilt_thrust_fraction}; }},
-      {"governor_speed", [](const ControllerParameters& p) { return V{p.di_enmpc.governor_speed}; }},
+       [](const ControllerParameters& p) { return V{p.as<DiEnmpcParameters<double>>().alpha_r(0), p.as<DiEnmpcParameters<double>>().alpha_r(1), p.as<DiEnmpcParameters<double>>().alpha_r(2)}; }},
+      {"K_beta_model", [](const ControllerParameters& p) { return V{p.as<DiEnmpcParameters<double>>().model.K_beta}; }},
+      {"tilt_thrust_fraction", [](const ControllerParameters& p) { return V{p.as<DiEnmpcParameters<double>>().tilt_thrust_fraction}; }},
+      {"governor_speed", [](const ControllerParameters& p) { return V{p.as<DiEnmpcParameters<double>>().governor_speed}; }},
       {"max_horizontal_acceleration",
-       [](const ControllerParameters& p) { return V{p.di_enmpc.max_horizontal_acceleration}; }},
-      {"max_vertical_acceleration", [](const ControllerParameters& p) { return V{p.di_enmpc.max_vertical_acceleration}; }},
+       [](const ControllerParameters& p) { return V{p.as<DiEnmpcParameters<double>>().max_horizontal_acceleration}; }},
+      {"max_vertical_acceleration", [](const ControllerParameters& p) { return V{p.as<DiEnmpcParameters<double>>().max_vertical_acceleration}; }},
   };
   static const std::map<std::string, Reader> en = {
-      {"H_t", [](const ControllerParameters& p) { return V{p.enmpc.H_t}; }},
-      {"H_r", [](const ControllerParameters& p) { return V{p.enmpc.H_r}; }},
-      {"L_p", [](const ControllerParameters& p) { return V{p.enmpc.dob.L_p}; }},
-      {"L_eta", [](const ControllerParameters& p) { return V{p.enmpc.dob.L_eta}; }},
-      {"alpha_thrust", [](const ControllerParameters& p) { return V{p.enmpc.command_alpha(0)}; }},
+      {"H_t", [](const ControllerParameters& p) { return V{p.as<EnmpcDobParameters<double>>().H_t}; }},
+      {"H_r", [](const ControllerParameters& p) { return V{p.as<EnmpcDobParameters<double>>().H_r}; }},
+      {"L_p", [](const ControllerParameters& p) { return V{p.as<EnmpcDobParameters<double>>().dob.L_p}; }},
+      {"L_eta", [](const ControllerParameters& p) { return V{p.as<EnmpcDobParameters<double>>().dob.L_eta}; }},
+      {"alpha_thrust", [](const ControllerParameters& p) { return V{p.as<EnmpcDobParameters<double>>().command_alpha(0)}; }},
       {"alpha_r",
-       [](const ControllerParameters& p) { return V{p.enmpc.command_alpha(1), p.enmpc.command_alpha(2), p.enmpc.command_alpha(3)}; }},
+       [](const ControllerParameters& p) { return V{p.as<EnmpcDobParameters<double>>().command_alpha(1), p.as<EnmpcDobParameters<double>>().command_alpha(2), p.as<EnmpcDobParameters<double>>().command_alpha(3)}; }},
   };
   static const std::map<std::string, Reader> dob = {
-      {"lambda", [](const ControllerParameters& p) { return V{p.dob_csmc.lambda}; }},
-      {"c1", [](const ControllerParameters& p) { return V{p.dob_csmc.c1}; }},
-      {"c2", [](const ControllerParameters& p) { return V{p.dob_csmc.c2}; }},
-      {"lambda_psi", [](const ControllerParameters& p) { return V{p.dob_csmc.lambda_psi}; }},
-      {"c1_psi", [](const ControllerParameters& p) { return V{p.dob_csmc.c1_psi}; }},
-      {"c2_psi", [](const ControllerParameters& p) { return V{p.dob_csmc.c2_psi}; }},
-      {"L_p", [](const ControllerParameters& p) { return V{p.dob_csmc.dob.L_p}; }},
-      {"L_eta", [](const ControllerParameters& p) { return V{p.dob_csmc.dob.L_eta}; }},
-      {"alpha_thrust", [](const ControllerParameters& p) { return V{p.dob_csmc.command_alpha(0)}; }},
+      {"lambda", [](const ControllerParameters& p) { return V{p.as<DobCsmcParameters<double>>().lambda}; }},
+      {"c1", [](const ControllerParameters& p) { return V{p.as<DobCsmcParameters<double>>().c1}; }},
+      {"c2", [](const ControllerParameters& p) { return V{p.as<DobCsmcParameters<double>>().c2}; }},
+      {"lambda_psi", [](const ControllerParameters& p) { return V{p.as<DobCsmcParameters<double>>().lambda_psi}; }},
+      {"c1_psi", [](const ControllerParameters& p) { return V{p.as<DobCsmcParameters<double>>().c1_psi}; }},
+      {"c2_psi", [](const ControllerParameters& p) { return V{p.as<DobCsmcParameters<double>>().c2_psi}; }},
+      {"L_p", [](const ControllerParameters& p) { return V{p.as<DobCsmcParameters<double>>().dob.L_p}; }},
+      {"L_eta", [](const ControllerParameters& p) { return V{p.as<DobCsmcParameters<double>>().dob.L_eta}; }},
+      {"alpha_thrust", [](const ControllerParameters& p) { return V{p.as<DobCsmcParameters<double>>().command_alpha(0)}; }},
       {"alpha_r",
        [](const ControllerParameters& p) {
-         return V{p.dob_csmc.command_alpha(1), p.dob_csmc.command_alpha(2), p.dob_csmc.command_alpha(3)};
+         return V{p.as<DobCsmcParameters<double>>().command_alpha(1), p.as<DobCsmcParameters<double>>().command_alpha(2), p.as<DobCsmcParameters<double>>().command_alpha(3)};
        }},
   };
-  return k == ControllerKind::kDiEnmpc ? di : k == ControllerKind::kEnmpc ? en : dob;
+  static const std::map<std::string, const std::map<std::string, Reader>*> by_name = {
+      {"di-enmpc", &di}, {"enmpc", &en}, {"dob-csmc", &dob}};
+  return *by_name.at(k->name);
 }
 
 TEST(ControllerTable, EveryKnobSetsTheParameterItDocumentsAndNoOther) {
-  for (ControllerKind k : all_controllers()) {
+  for (ControllerId k : all_controllers()) {
     const std::map<std::string, Reader>& readers = documented_parameters(k);
     EXPECT_EQ(readers.size(), knobs(k).size()) << controller_name(k) << ": a knob without its reader here";
     for (const Knob& knob : knobs(k)) {
@@ -131,25 +136,25 @@ TEST(ControllerTable, EveryKnobSetsTheParameterItDocumentsAndNoOther) {
 TEST(ControllerTable, ThePaperPresetsReadAlphaTInTheOrderOfTheirCommands) {
   for (const char* preset : {"paper", "paper-fixed"}) {
     ControllerParameters p;
-    ASSERT_TRUE(preset_parameters(ControllerKind::kDiEnmpc, preset, &p));
-    EXPECT_EQ(p.di_enmpc.alpha_t, Vec3<double>(0.95, 0.15, 0.15)) << preset;
+    ASSERT_TRUE(preset_parameters(find_controller("di-enmpc"), preset, &p));
+    EXPECT_EQ(p.as<DiEnmpcParameters<double>>().alpha_t, Vec3<double>(0.95, 0.15, 0.15)) << preset;
   }
-  for (ControllerKind k : {ControllerKind::kEnmpc, ControllerKind::kDobCsmc}) {
+  for (ControllerId k : {find_controller("enmpc"), find_controller("dob-csmc")}) {
     ControllerParameters p;
     ASSERT_TRUE(preset_parameters(k, "paper", &p));
-    EXPECT_EQ((k == ControllerKind::kEnmpc ? p.enmpc.command_alpha : p.dob_csmc.command_alpha), Vec4<double>::Ones());
+    EXPECT_EQ((k == find_controller("enmpc") ? p.as<EnmpcDobParameters<double>>().command_alpha : p.as<DobCsmcParameters<double>>().command_alpha), Vec4<double>::Ones());
   }
   // The first protocol's records keep the numbers they were tuned to.
   ControllerParameters t;
-  ASSERT_TRUE(preset_parameters(ControllerKind::kDiEnmpc, "tuned", &t));
-  EXPECT_EQ(t.di_enmpc.alpha_t(2), 0.95);
-  EXPECT_EQ(t.di_enmpc.alpha_t(0), t.di_enmpc.alpha_t(1));
+  ASSERT_TRUE(preset_parameters(find_controller("di-enmpc"), "tuned", &t));
+  EXPECT_EQ(t.as<DiEnmpcParameters<double>>().alpha_t(2), 0.95);
+  EXPECT_EQ(t.as<DiEnmpcParameters<double>>().alpha_t(0), t.as<DiEnmpcParameters<double>>().alpha_t(1));
 }
 
 TEST(ControllerTable, TheKnobTableListsEveryKnobOnce) {
   const std::string md = knob_table(true);
   std::size_t rows = 0;
-  for (ControllerKind k : all_controllers()) rows += knobs(k).size();
+  for (ControllerId k : all_controllers()) rows += knobs(k).size();
   EXPECT_EQ(static_cast<std::size_t>(std::count(md.begin(), md.end(), '\n')), rows + 2);
   EXPECT_NE(md.find("| di-enmpc | `alpha_t_xy` | [0.01, 1] |  | `alpha_t(1), alpha_t(2)` (φ_d, θ_d) |"),
             std::string::npos);
