@@ -50,7 +50,9 @@ if(CMAKE_SOURCE_DIR STREQUAL PROJECT_SOURCE_DIR)
     target_link_options(helicontrol_warnings INTERFACE -fsanitize=address,undefined)
   endif()
 
-  if(HELICONTROL_BUILD_TOOLS)
+  # src/ holds the heli-sim library (helicontrol_sim), which the tools and the tools' tests use,
+  # and the tools themselves (only with HELICONTROL_BUILD_TOOLS).
+  if(HELICONTROL_BUILD_TOOLS OR HELICONTROL_BUILD_TESTS)
     add_subdirectory(src)
   endif()
   if(HELICONTROL_BUILD_EXAMPLES)

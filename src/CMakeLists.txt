@@ -2,10 +2,6 @@ find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(Threads REQUIRED)
 
-add_executable(heli-replay heli_replay.cpp)
-target_link_libraries(heli-replay PRIVATE helicontrol::helicontrol helicontrol_warnings CLI11::CLI11)
-install(TARGETS heli-replay)
-
 # heli-sim as a library (docs/extending.md): the command line (tool/heli_sim_main.cpp) and the
 # built-in controllers' registrations (tool/builtin_controllers.cpp), so that a project of its own
 # can register more controllers and build a heli-sim with them. The tool's headers are its
@@ -18,6 +14,14 @@ target_include_directories(helicontrol_sim PUBLIC
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/helicontrol-sim>)
 target_link_libraries(helicontrol_sim PUBLIC helicontrol::helicontrol nlohmann_json::nlohmann_json Threads::Threads
                       PRIVATE $<BUILD_INTERFACE:helicontrol_warnings> $<BUILD_INTERFACE:CLI11::CLI11>)
+
+if(NOT HELICONTROL_BUILD_TOOLS)
+  return()  # the library only, for the tools' tests
+endif()
+
+add_executable(heli-replay heli_replay.cpp)
+target_link_libraries(heli-replay PRIVATE helicontrol::helicontrol helicontrol_warnings CLI11::CLI11)
+install(TARGETS heli-replay)
 
 add_executable(heli-sim heli_sim.cpp)
 target_link_libraries(heli-sim PRIVATE helicontrol_sim helicontrol_warnings)
