@@ -174,7 +174,8 @@ inline ObjectiveParts protocol_objective(const std::vector<TrainingRun>& runs, c
 /// with the servo lag model of 0.05 s.
 inline ControllerParameters protocol_start(ControllerId k) {
   ControllerParameters p;
-  preset_parameters(k, k->tuning_start.preset, &p);
+  // An entry without a tuning start starts from its first preset (docs/extending.md).
+  preset_parameters(k, k->tuning_start.preset.empty() ? k->presets.front().name : k->tuning_start.preset, &p);
   set_latency_ticks(&p, 1);
   set_latency_servo_tau(&p, Vec4<double>::Constant(0.05));
   return p;

@@ -120,7 +120,8 @@ TEST(ProtocolObjective, WorstCornerMeansAndPenaltiesByHand) {
 }
 
 TEST(ProtocolTuning, EveryControllerStartsFromItsPaperGainsToldOneTick) {
-  for (ControllerId k : all_controllers()) {
+  for (const char* name : {"di-enmpc", "enmpc", "dob-csmc"}) {  // the controllers version 1 tunes
+    const ControllerId k = find_controller(name);
     const ControllerParameters p = protocol_start(k);
     EXPECT_EQ(latency_ticks(p), 1) << controller_name(k);
     EXPECT_TRUE(validate(p).ok()) << validate(p).message();

@@ -1,6 +1,7 @@
 // Multi-plant tuning and the robustness presets (docs/robustness.md, "Robust tuning",
 // "Refinements"): the corner plants, the search space from each start preset, the preset names
 // outside Table I, the objective's aggregation, and the evidence scenario files.
+#include <algorithm>
 #include <string>
 
 #include <gtest/gtest.h>
@@ -48,7 +49,8 @@ TEST(RobustTuning, TheSearchSpaceOfPaperFixedAndWhatRefinedAdds) {
 TEST(RobustTuning, RobustnessPresetsResolveButAreNotTableOneRows) {
   EXPECT_EQ(preset_names(find_controller("di-enmpc")), (std::vector<std::string>{"paper", "paper-fixed", "tuned"}));
   EXPECT_EQ(preset_names(find_controller("enmpc")), (std::vector<std::string>{"paper", "tuned"}));
-  EXPECT_EQ(table1_sets().size(), 7u);
+  const auto sets = table1_sets();  // the first protocol's rows: 3 + 2 + 2
+  EXPECT_EQ(std::count_if(sets.begin(), sets.end(), [](const auto& s) { return s.first->first_protocol == 0; }), 7);
   for (ControllerId k : {find_controller("di-enmpc"), find_controller("enmpc"), find_controller("dob-csmc")})
     for (const std::string& n : robustness_preset_names(k)) {
       ControllerParameters p;

@@ -23,7 +23,10 @@ using namespace helicontrol;
 using namespace helicontrol::tool;
 
 TEST(ControllerTable, EveryControllerIsFoundByItsNameAndEveryTuningStartIsAPreset) {
-  ASSERT_EQ(all_controllers().size(), 3u);
+  // The built-in controllers first, in Table I's order (a test may register more after them).
+  const std::vector<std::string> builtin = {"di-enmpc", "enmpc", "dob-csmc"};
+  ASSERT_GE(all_controllers().size(), builtin.size());
+  for (std::size_t i = 0; i < builtin.size(); ++i) EXPECT_EQ(all_controllers()[i]->name, builtin[i]);
   for (ControllerId k : all_controllers()) {
     EXPECT_EQ(find_controller(controller_name(k)), k);
     for (const TuningStart* start : {&k->tuning_start, &k->robust_start}) {
@@ -109,7 +112,9 @@ const std::map<std::string, Reader>& documented_parameters(ControllerId k) {
 }
 
 TEST(ControllerTable, EveryKnobSetsTheParameterItDocumentsAndNoOther) {
-  for (ControllerId k : all_controllers()) {
+  for (const char* name : {"di-enmpc", "enmpc", "dob-csmc"}) {  // every built-in controller
+    const ControllerId k = find_controller(name);
+    ASSERT_NE(k, nullptr) << name;
     const std::map<std::string, Reader>& readers = documented_parameters(k);
     EXPECT_EQ(readers.size(), knobs(k).size()) << controller_name(k) << ": a knob without its reader here";
     for (const Knob& knob : knobs(k)) {
