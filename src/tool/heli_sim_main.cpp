@@ -18,6 +18,8 @@
 //   heli-sim fronts --merge PART.json... --out DIR [--write-header FILE]  (docs/protocol.md)
 //   heli-sim suite --out DIR [--protocol DIR] [--threads N] [--shard i/n] [--seeds-from N]
 //   heli-sim suite --merge PART.json... --out DIR          (the evaluation suite, docs/protocol.md)
+//   heli-sim corners --out DIR [--set CONTROLLER/PRESET]... [--protocol DIR] [--latency-ticks N] [--threads N]
+//                    (the training flights on all 16 corners of the box: divergences, main effects)
 //   heli-sim objective --set CONTROLLER/PRESET... [--weight W] [--repeat N] [--protocol DIR] [--threads N]
 //                    (the protocol's objective J and its parts at a preset, and its cost)
 //   heli-sim margins --out DIR [--scenario FILE] [--set CONTROLLER/PRESET]... [--seeds N...]
@@ -40,6 +42,7 @@
 #include <CLI/CLI.hpp>
 
 #include "tool/campaigns.hpp"
+#include "tool/corners.hpp"
 #include "tool/heli_sim_main.hpp"
 #include "tool/files.hpp"
 #include "tool/margins.hpp"
@@ -496,6 +499,38 @@ int cmd_objective(const std::string& protocol, const std::vector<std::string>& s
                 set.id().c_str(), weight, parts.J, parts.tracking, parts.effort, parts.penalty, parts.diverged,
                 runs.size(), repeat, runs.size(), wall, threads, wall / repeat);
   }
+  return 0;
+}
+
+int cmd_corners(const std::string& protocol, std::vector<std::string> set_ids, int latency, int threads,
+                const std::string& out) {
+  std::string error;
+  if (set_ids.empty())
+    set_ids = {"di-enmpc/paper-fixed", "di-enmpc/tuned", "di-enmpc/robust", "di-enmpc/balanced", "enmpc/paper",
+               "enmpc/robust", "enmpc/balanced", "dob-csmc/paper", "dob-csmc/robust", "dob-csmc/balanced"};
+  std::vector<ControllerSet> sets;
+  if (!parse_set_ids(set_ids, &sets, &error)) return fail("--set: " + error);
+  std::vector<ScenarioFile> flights;
+  if (!load_protocol_flights(protocol + "/training", &flights, &error)) return fail(error);
+  if (!prepare_output_directory(out, &error)) return fail(error);
+  const std::vector<TrainingRun> runs = corner_runs(flights);
+  nlohmann::json names = nlohmann::json::array();
+  for (const ScenarioFile& f : flights) names.push_back(f.name);
+  nlohmann::json record = {{"training", names}, {"latency_ticks", latency}, {"sets", nlohmann::json::array()}};
+  for (ControllerSet& set : sets) {
+    if (latency >= 0) {  // the protocol's starting-point setting (docs/protocol.md), or none
+      set_latency_ticks(&set.params, latency);
+      set_latency_servo_tau(&set.params, Vec4<double>::Constant(latency > 0 ? 0.05 : 0.0));
+    }
+    const nlohmann::json j = corner_study_json(set, runs, fly_runs(runs, set.params, threads));
+    std::printf("corners %s: %d of %d runs diverged (%d of %d on the protocol's corners)\n", set.id().c_str(),
+                j["diverged"].get<int>(), j["runs"].get<int>(), j["diverged_on_protocol_corners"].get<int>(),
+                j["runs"].get<int>() / 2);
+    record["sets"].push_back(j);
+  }
+  if (!write_json(fs::path(out) / "corners.json", record, &error)) return fail(error);
+  if (!write_file(fs::path(out) / "corners.md", corner_study_markdown(record), &error)) return fail(error);
+  std::printf("wrote %s/corners.json and %s/corners.md\n", out.c_str(), out.c_str());
   return 0;
 }
 
@@ -1023,6 +1058,20 @@ int heli_sim_main(int argc, char** argv) {
   margins->add_option("--threads", threads, "worker threads")->check(CLI::Range(1, 64));
   margins->add_flag("--no-plots", no_plots, "skip the PNG plots");
 
+  std::vector<std::string> corner_sets;
+  std::string corners_out, corners_protocol = "examples/protocol/v1";
+  int corners_latency = 1;
+  CLI::App* corners = app.add_subcommand(
+      "corners", "the protocol's training flights on all 16 corners of its box: divergences and main effects");
+  corners->add_option("--set", corner_sets, "gain sets CONTROLLER/PRESET (default: the protocol's and first protocol's)");
+  corners->add_option("--protocol", corners_protocol, "protocol folder with training/ (default: examples/protocol/v1)");
+  corners->add_option("--latency-ticks", corners_latency,
+                      "latency every set is told, 0-8 ticks with servo lags 0.05 s (default 1, the protocol's); -1: "
+                      "each preset's own")
+      ->check(CLI::Range(-1, 8));
+  corners->add_option("--threads", threads, "worker threads")->check(CLI::Range(1, 64));
+  corners->add_option("--out", corners_out, "output directory: corners.json, corners.md")->required();
+
   bool markdown = false;
   CLI::App* knobs_cmd = app.add_subcommand("knobs", "print every controller's knobs: ranges and what they set");
   knobs_cmd->add_flag("--markdown", markdown, "as the Markdown table of docs/results.md");
@@ -1055,6 +1104,7 @@ int heli_sim_main(int argc, char** argv) {
                          !no_plots);
     if (*scen) return cmd_scenario(name);
     if (*knobs_cmd) return cmd_knobs(markdown);
+    if (*corners) return cmd_corners(corners_protocol, corner_sets, corners_latency, threads, corners_out);
     if (*controllers_cmd) return print_output(controller_table_text());
     if (*run) return cmd_run(scenario, controller, preset, gains, seed, latency, out);
     if (*plan) return cmd_plan(scenario, controller, preset, gains, plan_out, !plan_no_plots);
