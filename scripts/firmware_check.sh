@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Firmware check (issue 6, docs/performance.md): cross-compiles tests/firmware/float_controllers.cpp
-# (the float DI-ENMPC, ENMPC+DOB and DOB-CSMC with their step functions) for a Cortex-M7 with a
+# (the float DI-ENMPC, ENMPC+DOB, DOB-CSMC and cascaded PID with their step functions) for a Cortex-M7 with a
 # double-precision FPU, then inspects the object:
 #   1. no soft-double helper (__aeabi_d*) anywhere in the object;
 #   2. the step functions (everything reachable by calls from hc_fw_*_step) use no
@@ -59,7 +59,7 @@ undefined=$(arm-none-eabi-nm -u "$obj" | awk '{print $NF}' | sort -u | tr '\n' '
 
 # Call graph from the disassembly: function -> callee (direct calls and tail calls), per-function
 # instruction counts, double-precision instructions and indirect calls.
-awk -v entries="hc_fw_di_enmpc_step hc_fw_enmpc_step hc_fw_dob_csmc_step" \
+awk -v entries="hc_fw_di_enmpc_step hc_fw_enmpc_step hc_fw_dob_csmc_step hc_fw_cascaded_pid_step" \
     -v step_allowed="$step_allowed" -v nmfile="$build/float_controllers_m7.nm" '
   BEGIN {
     while ((getline line < nmfile) > 0) {
@@ -80,8 +80,8 @@ awk -v entries="hc_fw_di_enmpc_step hc_fw_enmpc_step hc_fw_dob_csmc_step" \
   fn != "" && /R_ARM_THM_(CALL|JUMP24|JUMP19)/ { callee = $NF; sub(/[+-]0x[0-9a-f]+$/, "", callee); edge[fn, callee] = 1; callees[fn] = callees[fn] " " callee }
   END {
     bad = 0
-    split(entries, e, " ")
-    for (k = 1; k <= 3; k++) {
+    n_entries = split(entries, e, " ")
+    for (k = 1; k <= n_entries; k++) {
       delete seen; delete ext
       queue[1] = e[k]; qn = 1; seen[e[k]] = 1
       for (q = 1; q <= qn; q++) {

@@ -1,5 +1,6 @@
 // The environment steps (WindField::step, DrydenTurbulence::step, Sensors::sample) and a whole
-// closed-loop flight with DI-ENMPC and a preallocated log never touch the heap after
+// closed-loop flight with each controller (DI-ENMPC, the baselines, the cascaded PID) and a
+// preallocated log never touch the heap after
 // construction. This file replaces the global operator new/delete of the test_environment binary
 // with counting versions (behaviour otherwise unchanged).
 #include <gtest/gtest.h>
@@ -10,6 +11,7 @@
 #include <new>
 #include <vector>
 
+#include "helicontrol/control/cascaded_pid.hpp"
 #include "helicontrol/control/di_enmpc.hpp"
 #include "helicontrol/control/dob_csmc.hpp"
 #include "helicontrol/control/enmpc_dob.hpp"
@@ -152,6 +154,24 @@ TEST(ClosedLoop, BaselineFlightsDoNotAllocateAfterConstruction) {
   const PlantState<double> x0 = sim.trim_at(profile(0)).state;
 
   for (Controller<double>* c : {static_cast<Controller<double>*>(&enmpc), static_cast<Controller<double>*>(&csmc)})
+    expect_flight_without_allocation(sim, *c, profile, x0, &log, config.ticks);
+}
+
+// The cascaded PID (control/cascaded_pid.hpp) on the same flight, plain and with latency
+// compensation (its ring and prediction are the fixed-size ones of control/latency.hpp).
+TEST(ClosedLoop, CascadedPidFlightsDoNotAllocateAfterConstruction) {
+  const auto config = uncertain_flight_config(20.0, 5, 1.0);
+  auto sim = Simulator<double>::create(config).value_or_throw();
+  CascadedPidParameters<double> compensated = CascadedPidParameters<double>::first_principles();
+  compensated.latency_ticks = 3;
+  compensated.latency_servo_tau = Vec4<double>::Constant(0.05);
+  auto plain = CascadedPidController<double>::create(CascadedPidParameters<double>::first_principles()).value_or_throw();
+  auto told = CascadedPidController<double>::create(compensated).value_or_throw();
+  PaperProfile<double> profile;
+  profile.circle_start = 5.0;
+  FlightLog<double> log(config.ticks);
+  const PlantState<double> x0 = sim.trim_at(profile(0)).state;
+  for (Controller<double>* c : {static_cast<Controller<double>*>(&plain), static_cast<Controller<double>*>(&told)})
     expect_flight_without_allocation(sim, *c, profile, x0, &log, config.ticks);
 }
 

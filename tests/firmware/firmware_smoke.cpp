@@ -1,4 +1,4 @@
-// Host run of the firmware entry points (float_controllers.hpp): build the three float
+// Host run of the firmware entry points (float_controllers.hpp): build the four float
 // controllers, hover for 10 s of ticks with a slowly moving reference and a small measured
 // oscillation, and check that every step is accepted and every applied command finite.
 // Plain main (the firmware flags include -fno-exceptions); exit code 0 on success.
@@ -32,7 +32,10 @@ int main() {
   const struct {
     const char* name;
     StepFn step;
-  } controllers[3] = {{"di-enmpc", hc_fw_di_enmpc_step}, {"enmpc", hc_fw_enmpc_step}, {"dob-csmc", hc_fw_dob_csmc_step}};
+  } controllers[4] = {{"di-enmpc", hc_fw_di_enmpc_step},
+                      {"enmpc", hc_fw_enmpc_step},
+                      {"dob-csmc", hc_fw_dob_csmc_step},
+                      {"cascaded-pid", hc_fw_cascaded_pid_step}};
   int errors = 0;
   for (const auto& c : controllers) {
     helicontrol::ControlCommand<float> cmd;
@@ -44,10 +47,10 @@ int main() {
       y.euler = helicontrol::Vec3<float>(0.01f * std::sin(2.0f * t), 0.01f * std::cos(2.0f * t), 0.0f);
       y.body_rate = helicontrol::Vec3<float>(0.02f * std::cos(2.0f * t), -0.02f * std::sin(2.0f * t), 0.0f);
       c.step(&y, &r, &cmd);
-      if (cmd.status & 1u) ++rejected;  // bit 0: measurement rejected, for all three controllers
+      if (cmd.status & 1u) ++rejected;  // bit 0: measurement rejected, for all four controllers
       if (!finite(cmd.applied)) ++non_finite;
     }
-    std::printf("firmware smoke: %-8s 2500 steps, %d rejected, %d non-finite, last T_m %.3f N\n", c.name, rejected,
+    std::printf("firmware smoke: %-12s 2500 steps, %d rejected, %d non-finite, last T_m %.3f N\n", c.name, rejected,
                 non_finite, static_cast<double>(cmd.applied(0)));
     if (rejected != 0 || non_finite != 0) ++errors;
   }

@@ -1,4 +1,5 @@
-// Firmware readiness (issue 6): the float instantiations of DI-ENMPC, ENMPC+DOB and DOB-CSMC,
+// Firmware readiness (issue 6): the float instantiations of DI-ENMPC, ENMPC+DOB, DOB-CSMC and the
+// cascaded PID,
 // built and stepped as an autopilot would. This translation unit is compiled
 //  - on the host in the normal build with -Wdouble-promotion -Wconversion -Werror -fno-exceptions
 //    -fno-rtti (tests/firmware/CMakeLists.txt), and
@@ -13,6 +14,7 @@
 #include <new>
 #include <utility>
 
+#include "helicontrol/control/cascaded_pid.hpp"
 #include "helicontrol/control/di_enmpc.hpp"
 #include "helicontrol/control/dob_csmc.hpp"
 #include "helicontrol/control/enmpc_dob.hpp"
@@ -44,6 +46,7 @@ template <typename T> class Slot {
 Slot<helicontrol::DiEnmpcController<float>> g_di_enmpc;
 Slot<helicontrol::EnmpcDobController<float>> g_enmpc;
 Slot<helicontrol::DobCsmcController<float>> g_dob_csmc;
+Slot<helicontrol::CascadedPidController<float>> g_cascaded_pid;
 
 }  // namespace
 
@@ -58,6 +61,9 @@ int hc_fw_init(void) {
     failed |= 2;
   if (!g_dob_csmc.put(helicontrol::DobCsmcController<float>::create(helicontrol::DobCsmcParameters<float>::paper())))
     failed |= 4;
+  if (!g_cascaded_pid.put(helicontrol::CascadedPidController<float>::create(
+          helicontrol::CascadedPidParameters<float>::first_principles())))
+    failed |= 8;
   return failed;
 }
 
@@ -65,6 +71,7 @@ void hc_fw_reset(const Measurement<float>* y0) {
   if (auto* c = g_di_enmpc.get()) c->reset(*y0);
   if (auto* c = g_enmpc.get()) c->reset(*y0);
   if (auto* c = g_dob_csmc.get()) c->reset(*y0);
+  if (auto* c = g_cascaded_pid.get()) c->reset(*y0);
 }
 
 void hc_fw_di_enmpc_step(const Measurement<float>* y, const Reference<float>* r, ControlCommand<float>* out) {
@@ -77,6 +84,10 @@ void hc_fw_enmpc_step(const Measurement<float>* y, const Reference<float>* r, Co
 
 void hc_fw_dob_csmc_step(const Measurement<float>* y, const Reference<float>* r, ControlCommand<float>* out) {
   g_dob_csmc.get()->step(*y, *r, out);
+}
+
+void hc_fw_cascaded_pid_step(const Measurement<float>* y, const Reference<float>* r, ControlCommand<float>* out) {
+  g_cascaded_pid.get()->step(*y, *r, out);
 }
 
 }  // extern "C"

@@ -6,10 +6,13 @@
 #include "fuzz_target.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
-  const helicontrol::fuzz::Outcome o = helicontrol::fuzz::run_one(data, size);
-  if (o.violation != nullptr) {
-    std::fprintf(stderr, "safety contract violated: %s (tick %d)\n", o.violation, o.ticks);
-    std::abort();
+  // Each input drives one of the three controllers (run_one) and the cascaded PID (run_one_pid).
+  for (const auto pass : {helicontrol::fuzz::run_one, helicontrol::fuzz::run_one_pid}) {
+    const helicontrol::fuzz::Outcome o = pass(data, size);
+    if (o.violation != nullptr) {
+      std::fprintf(stderr, "safety contract violated: %s (tick %d)\n", o.violation, o.ticks);
+      std::abort();
+    }
   }
   return 0;
 }

@@ -1,5 +1,8 @@
 // The fuzz target of docs/safety.md: bytes -> a controller (DI-ENMPC, ENMPC or DOB-CSMC, double or
-// float), edits of its parameters, then a flight of measurements and references; checks
+// float), edits of its parameters, then a flight of measurements and references; and, as a second
+// pass over the same bytes, the cascaded PID (run_one_pid: the first byte's parity picks double or
+// float, the rest is read as for the others, so that the inputs of the existing corpus keep their
+// meaning for run_one and each also drives the PID); checks
 //   clause 3: create() builds exactly when validate() is ok, and a refusal names
 //             "<field> = <value>: <rule>";
 //   clause 1: every command finite and inside the saturation box;
@@ -14,6 +17,7 @@
 #include <cstring>
 #include <limits>
 
+#include "helicontrol/control/cascaded_pid.hpp"
 #include "helicontrol/control/di_enmpc.hpp"
 #include "helicontrol/control/dob_csmc.hpp"
 #include "helicontrol/control/enmpc_dob.hpp"
@@ -157,6 +161,31 @@ template <typename S, typename V> void visit(DobCsmcParameters<S>& p, V& v) {
   for (S* f : {&p.lambda, &p.c1, &p.c2, &p.lambda_psi, &p.c1_psi, &p.c2_psi}) v.scalar(*f);
 }
 
+template <typename S, typename V> void visit(CascadedPidParameters<S>& p, V& v) {
+  visit_model(p.model, v);
+  v.scalar(p.T);
+  v.scalar(p.M_t);
+  v.vec(p.M_r);
+  v.scalar(p.T_min_fraction);
+  visit_input_check(p.input_check, v);
+  v.integer(p.latency_ticks);
+  v.vec(p.latency_servo_tau);
+  v.vec(p.command_alpha);
+  v.scalar(p.tilt_max);
+  v.vec(p.k_position);
+  v.vec(p.k_velocity);
+  v.vec(p.k_velocity_i);
+  v.vec(p.velocity_correction_limit);
+  v.vec(p.velocity_integral_limit);
+  v.vec(p.k_attitude);
+  v.vec(p.rate_limit);
+  v.vec(p.k_rate_p);
+  v.vec(p.k_rate_i);
+  v.vec(p.k_rate_d);
+  v.scalar(p.rate_d_cutoff);
+  v.vec(p.rate_integral_limit);
+}
+
 /// Counts the visited fields.
 struct FieldCount {
   int index = 0;
@@ -174,6 +203,7 @@ template <typename S> struct Box {
 template <typename S> Box<S> box_of(const DiEnmpcParameters<S>& p) { return {p.T_min(), p.M_t(0), p.M_r}; }
 template <typename S> Box<S> box_of(const EnmpcDobParameters<S>& p) { return {p.T_min(), p.M_t, p.M_r}; }
 template <typename S> Box<S> box_of(const DobCsmcParameters<S>& p) { return {p.T_min(), p.M_t, p.M_r}; }
+template <typename S> Box<S> box_of(const CascadedPidParameters<S>& p) { return {p.T_min(), p.M_t, p.M_r}; }
 
 template <typename S> bool inside(S v, S lo, S hi) { return std::isfinite(v) && v >= lo && v <= hi; }
 
@@ -283,6 +313,14 @@ inline Outcome run_one(const std::uint8_t* data, std::size_t size) {
     case 4: return run<DobCsmcController<double>>(rd, DobCsmcParameters<double>::paper());
     default: return run<DobCsmcController<float>>(rd, DobCsmcParameters<float>::paper());
   }
+}
+
+/// The cascaded PID's pass over the same bytes (file comment): the first byte's parity picks the
+/// scalar type; the rest (edits, flight) is read exactly as run_one reads it for the others.
+inline Outcome run_one_pid(const std::uint8_t* data, std::size_t size) {
+  Reader rd(data, size);
+  if (rd.u8() % 2 == 0) return run<CascadedPidController<double>>(rd, CascadedPidParameters<double>::first_principles());
+  return run<CascadedPidController<float>>(rd, CascadedPidParameters<float>::first_principles());
 }
 
 }  // namespace helicontrol::fuzz

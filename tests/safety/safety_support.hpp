@@ -1,4 +1,4 @@
-// Helpers of the safety tests (docs/safety.md): the three controllers behind one interface, their
+// Helpers of the safety tests (docs/safety.md): the four controllers behind one interface, their
 // saturation boxes, bit-exact snapshots of their states, and the table of every input field.
 #pragma once
 
@@ -11,6 +11,7 @@
 
 #include <gtest/gtest.h>
 
+#include "helicontrol/control/cascaded_pid.hpp"
 #include "helicontrol/control/di_enmpc.hpp"
 #include "helicontrol/control/dob_csmc.hpp"
 #include "helicontrol/control/enmpc_dob.hpp"
@@ -26,6 +27,7 @@ template <typename S> struct CommandBox {
 template <typename S> CommandBox<S> box_of(const DiEnmpcParameters<S>& p) { return {p.T_min(), p.M_t(0), p.M_r}; }
 template <typename S> CommandBox<S> box_of(const EnmpcDobParameters<S>& p) { return {p.T_min(), p.M_t, p.M_r}; }
 template <typename S> CommandBox<S> box_of(const DobCsmcParameters<S>& p) { return {p.T_min(), p.M_t, p.M_r}; }
+template <typename S> CommandBox<S> box_of(const CascadedPidParameters<S>& p) { return {p.T_min(), p.M_t, p.M_r}; }
 
 template <typename S> bool in(S v, S lo, S hi) { return std::isfinite(v) && v >= lo && v <= hi; }
 
@@ -79,6 +81,16 @@ template <typename S> std::vector<S> state_of(const EnmpcDobController<S>& c) { 
 template <typename S> std::vector<S> state_of(const DobCsmcController<S>& c) {
   std::vector<S> s = core_state_of(c.core());
   append(&s, c.sliding_variables());
+  return s;
+}
+
+template <typename S> std::vector<S> state_of(const CascadedPidController<S>& c) {
+  std::vector<S> s;
+  append(&s, c.velocity_integrator());
+  append(&s, c.rate_integrator());
+  append(&s, c.rate_derivative());
+  append(&s, c.previous_body_rate());
+  append(&s, c.applied());
   return s;
 }
 
@@ -149,7 +161,8 @@ template <typename S> Measurement<S> hover_measurement() {
 }
 template <typename S> Reference<S> hover_reference() { return Reference<S>::hold(Vec3<S>(S(0), S(0), S(-3.5))); }
 
-/// The three controllers with the paper presets, by index 0 (DI-ENMPC), 1 (ENMPC), 2 (DOB-CSMC).
+/// The three controllers with the paper presets, by index 0 (DI-ENMPC), 1 (ENMPC), 2 (DOB-CSMC);
+/// the cascaded PID with its first-principles preset.
 template <typename S> DiEnmpcController<S> make_di(const DiEnmpcParameters<S>& p = DiEnmpcParameters<S>::paper_fixed()) {
   return DiEnmpcController<S>::create(p).value_or_throw();
 }
@@ -158,6 +171,11 @@ template <typename S> EnmpcDobController<S> make_enmpc(const EnmpcDobParameters<
 }
 template <typename S> DobCsmcController<S> make_csmc(const DobCsmcParameters<S>& p = DobCsmcParameters<S>::paper()) {
   return DobCsmcController<S>::create(p).value_or_throw();
+}
+/// The cascaded PID with its first-principles preset (control/cascaded_pid.hpp).
+template <typename S>
+CascadedPidController<S> make_pid(const CascadedPidParameters<S>& p = CascadedPidParameters<S>::first_principles()) {
+  return CascadedPidController<S>::create(p).value_or_throw();
 }
 
 }  // namespace helicontrol::safety

@@ -1,4 +1,5 @@
-// Clauses 1 and 2 of docs/safety.md for DI-ENMPC, ENMPC and DOB-CSMC, in double and float:
+// Clauses 1 and 2 of docs/safety.md for DI-ENMPC, ENMPC, DOB-CSMC and the cascaded PID, in double
+// and float:
 // every scalar input field x {NaN, +Inf, -Inf, +max, -max, 1e-40, -0.0}; every combination of
 // valid and invalid field groups; rejected ticks leave every state bit for bit; the degraded
 // threshold; a long random bad-input sequence against a twin controller that never saw it.
@@ -31,6 +32,12 @@ template <typename S> struct ControllerTraits<DobCsmcController<S>> {
   static Params params() { return Params::paper(); }
 };
 
+template <typename S> struct ControllerTraits<CascadedPidController<S>> {
+  using Scalar = S;
+  using Params = CascadedPidParameters<S>;
+  static Params params() { return Params::first_principles(); }
+};
+
 template <typename C> class BadInputs : public ::testing::Test {
  protected:
   using Scalar = typename ControllerTraits<C>::Scalar;
@@ -58,7 +65,8 @@ template <typename C> class BadInputs : public ::testing::Test {
 };
 
 using Controllers = ::testing::Types<DiEnmpcController<double>, DiEnmpcController<float>, EnmpcDobController<double>,
-                                     EnmpcDobController<float>, DobCsmcController<double>, DobCsmcController<float>>;
+                                     EnmpcDobController<float>, DobCsmcController<double>, DobCsmcController<float>,
+                                     CascadedPidController<double>, CascadedPidController<float>>;
 TYPED_TEST_SUITE(BadInputs, Controllers);
 
 // Every field x every special value: the status names the group (or accepts a finite value in

@@ -111,6 +111,14 @@ TEST(SafetyRecovery, DobCsmcHoldsThroughASensorDropoutAndRecovers) {
   expect_recovers(fly_dropout(c, box_of(c.parameters())), 0.45, "dob-csmc");
 }
 
+TEST(SafetyRecovery, CascadedPidHoldsThroughASensorDropoutAndRecovers) {
+  // Bound: the hover test's hold yardstick (tests/control/test_cascaded_pid.cpp): 1.4 times the
+  // P-only offset d / (K_v K_p) of a 0.6 m/s² drag, 0.6 m; there is no gust in this 14 s flight.
+  auto c = make_pid<double>();
+  const auto& p = c.parameters();
+  expect_recovers(fly_dropout(c, box_of(p)), 1.4 * 0.6 / (p.k_velocity(0) * p.k_position(0)), "cascaded-pid");
+}
+
 // ---- reproducibility -------------------------------------------------------------------------
 
 bool same_runs(const FlightLog<double>& a, const FlightLog<double>& b) {
@@ -128,10 +136,11 @@ TEST(SafetyReproducibility, TheSameSeedGivesBitIdenticalFlights) {
   auto di = make_di<double>();
   auto enmpc = make_enmpc<double>();
   auto csmc = make_csmc<double>();
+  auto pid = make_pid<double>();
   const Reference<double> r = hover_reference<double>();
   const auto reference = [&](std::int64_t) { return r; };
   for (Controller<double>* c : {static_cast<Controller<double>*>(&di), static_cast<Controller<double>*>(&enmpc),
-                                static_cast<Controller<double>*>(&csmc)}) {
+                                static_cast<Controller<double>*>(&csmc), static_cast<Controller<double>*>(&pid)}) {
     FlightLog<double> first(750), second(750), other(750);
     for (std::uint64_t seed : {7u, 7u, 8u}) {
       auto config = uncertain_flight_config(3.0, seed, 0.5);

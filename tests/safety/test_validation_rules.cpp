@@ -22,6 +22,8 @@ using Csmc = DobCsmcController<double>;
 using DiP = DiEnmpcParameters<double>;
 using EnmpcP = EnmpcDobParameters<double>;
 using CsmcP = DobCsmcParameters<double>;
+using Pid = CascadedPidController<double>;
+using PidP = CascadedPidParameters<double>;
 
 /// The message of a refused create(), or "built" when it was accepted.
 template <typename C, typename P> std::string refusal(const P& p) {
@@ -35,17 +37,20 @@ template <typename C, typename P> std::string refusal(const P& p) {
   return ::testing::AssertionFailure() << "message \"" << message << "\" does not start with \"" << prefix << "\"";
 }
 
-/// Applies `edit` to the model of all three controllers and expects the same refusal.
+/// Applies `edit` to the model of all four controllers and expects the same refusal.
 template <typename Edit> void expect_model_refused(Edit edit, const std::string& prefix) {
   DiP d = DiP::paper_fixed();
   EnmpcP e = EnmpcP::paper();
   CsmcP c = CsmcP::paper();
+  PidP q = PidP::first_principles();
   edit(&d.model);
   edit(&e.model);
   edit(&c.model);
+  edit(&q.model);
   EXPECT_TRUE(starts_with(refusal<Di>(d), prefix));
   EXPECT_TRUE(starts_with(refusal<Enmpc>(e), prefix));
   EXPECT_TRUE(starts_with(refusal<Csmc>(c), prefix));
+  EXPECT_TRUE(starts_with(refusal<Pid>(q), prefix));
 }
 
 TEST(ValidationRule, ShippedPresetsBuild) {
@@ -59,6 +64,8 @@ TEST(ValidationRule, ShippedPresetsBuild) {
   EXPECT_EQ(refusal<DiEnmpcController<float>>(tuned_di_enmpc_parameters<float>()), "built");
   EXPECT_EQ(refusal<EnmpcDobController<float>>(tuned_enmpc_parameters<float>()), "built");
   EXPECT_EQ(refusal<DobCsmcController<float>>(tuned_dob_csmc_parameters<float>()), "built");
+  EXPECT_EQ(refusal<Pid>(PidP::first_principles()), "built");
+  EXPECT_EQ(refusal<CascadedPidController<float>>(CascadedPidParameters<float>::first_principles()), "built");
 }
 
 // ---- the model (shared by the three controllers) --------------------------------------------
@@ -143,6 +150,15 @@ TEST(ValidationRule, NonFiniteValuesAreRefused) {
   c = CsmcP::paper();
   c.T_min_fraction = nan;
   EXPECT_TRUE(starts_with(refusal<Csmc>(c), "dob_csmc.T_min_fraction = nan: must be finite"));
+  PidP q = PidP::first_principles();
+  q.k_rate_p(1) = inf;
+  EXPECT_TRUE(starts_with(refusal<Pid>(q), "cascaded_pid.k_rate_p[1] = inf: must be finite"));
+  q = PidP::first_principles();
+  q.tilt_max = nan;
+  EXPECT_TRUE(starts_with(refusal<Pid>(q), "cascaded_pid.tilt_max = nan: must be finite"));
+  q = PidP::first_principles();
+  q.latency_servo_tau(0) = nan;
+  EXPECT_TRUE(starts_with(refusal<Pid>(q), "cascaded_pid.latency_servo_tau[0] = nan: must be finite"));
 }
 
 // ---- sampling period, horizons, time scales --------------------------------------------------
@@ -157,6 +173,9 @@ TEST(ValidationRule, SamplingPeriodMustBePositive) {
   CsmcP c = CsmcP::paper();
   c.T = 0.0;
   EXPECT_TRUE(starts_with(refusal<Csmc>(c), "dob_csmc.T = 0: must be > 0"));
+  PidP q = PidP::first_principles();
+  q.T = -1.0;
+  EXPECT_TRUE(starts_with(refusal<Pid>(q), "cascaded_pid.T = -1: must be > 0"));
 }
 
 TEST(ValidationRule, EveryEpsilonMustBePositive) {
@@ -279,6 +298,9 @@ TEST(ValidationRule, LimitsMustBePositive) {
   CsmcP c = CsmcP::paper();
   c.M_t = -18.0;
   EXPECT_TRUE(starts_with(refusal<Csmc>(c), "dob_csmc.M_t = -18: must be > 0"));
+  PidP q = PidP::first_principles();
+  q.M_r(2) = -0.1;
+  EXPECT_TRUE(starts_with(refusal<Pid>(q), "cascaded_pid.M_r[2] = -0.1: must be > 0"));
 }
 
 TEST(ValidationRule, RollReferenceLimitMustStayBelowHalfPi) {
@@ -294,6 +316,9 @@ TEST(ValidationRule, ThrustFloorFractionMustLieInTheOpenUnitInterval) {
   EnmpcP e = EnmpcP::paper();
   e.T_min_fraction = 1.0;
   EXPECT_TRUE(starts_with(refusal<Enmpc>(e), "enmpc.T_min_fraction = 1: must lie in (0, 1)"));
+  PidP q = PidP::first_principles();
+  q.T_min_fraction = -0.2;
+  EXPECT_TRUE(starts_with(refusal<Pid>(q), "cascaded_pid.T_min_fraction = -0.2: must lie in (0, 1)"));
 }
 
 TEST(ValidationRule, ThrustFloorMustLieBelowTheThrustLimit) {
@@ -315,6 +340,9 @@ TEST(ValidationRule, ThrustLimitMustExceedTheHoverThrust) {
   CsmcP c = CsmcP::paper();
   c.model.m = 2.0;  // m g = 19.62 N > M_t = 18 N
   EXPECT_TRUE(starts_with(refusal<Csmc>(c), "dob_csmc.M_t = 18: must be > the hover thrust m g = 19.62 N"));
+  PidP q = PidP::first_principles();
+  q.M_t = 10.0;
+  EXPECT_TRUE(starts_with(refusal<Pid>(q), "cascaded_pid.M_t = 10: must be > the hover thrust m g = 10.791 N"));
 }
 
 TEST(ValidationRule, LowPassGainsMustLieInZeroOne) {
@@ -420,6 +448,41 @@ TEST(ValidationRule, SampledSlidingModePolesMustBeStable) {
   csmc([](CsmcP* c) { c->c1_psi = 501.0; }, "dob_csmc.c1_psi = 501: pole T = 2.004 must be < 2");
 }
 
+// ---- cascaded PID gains -------------------------------------------------------------------------
+
+TEST(ValidationRule, CascadedPidGainsAndLimitsMustBePositive) {
+  const auto pid = [](auto edit, const char* prefix) {
+    PidP q = PidP::first_principles();
+    edit(&q);
+    EXPECT_TRUE(starts_with(refusal<Pid>(q), prefix));
+  };
+  pid([](PidP* q) { q->k_position(2) = 0.0; }, "cascaded_pid.k_position[2] = 0: must be > 0");
+  pid([](PidP* q) { q->k_velocity(0) = -1.0; }, "cascaded_pid.k_velocity[0] = -1: must be > 0");
+  pid([](PidP* q) { q->k_velocity_i(1) = -0.5; }, "cascaded_pid.k_velocity_i[1] = -0.5: must be >= 0");
+  pid([](PidP* q) { q->k_attitude(2) = 0.0; }, "cascaded_pid.k_attitude[2] = 0: must be > 0");
+  pid([](PidP* q) { q->rate_limit(0) = 0.0; }, "cascaded_pid.rate_limit[0] = 0: must be > 0");
+  pid([](PidP* q) { q->k_rate_d(1) = -0.1; }, "cascaded_pid.k_rate_d[1] = -0.1: must be >= 0");
+  pid([](PidP* q) { q->velocity_integral_limit(2) = -1.0; },
+      "cascaded_pid.velocity_integral_limit[2] = -1: must be >= 0");
+  pid([](PidP* q) { q->rate_d_cutoff = 0.0; }, "cascaded_pid.rate_d_cutoff = 0: must be > 0");
+  pid([](PidP* q) { q->tilt_max = 0.0; }, "cascaded_pid.tilt_max = 0: must lie in (0, min(a_phi, a_theta) = 1.4) rad");
+}
+
+TEST(ValidationRule, CascadedPidSampledLoopsMustBeStable) {
+  // P on an integrator: k T < 2; PI: also k_i T < k (Jury); D: k_d < 1; D corner below Nyquist.
+  const auto pid = [](auto edit, const char* prefix) {
+    PidP q = PidP::first_principles();
+    edit(&q);
+    EXPECT_TRUE(starts_with(refusal<Pid>(q), prefix));
+  };
+  pid([](PidP* q) { q->k_position(0) = 500.0; }, "cascaded_pid.k_position[0] = 500: k T = 2 must be < 2");
+  pid([](PidP* q) { q->k_attitude(1) = 800.0; }, "cascaded_pid.k_attitude[1] = 800: k T = 3.2 must be < 2");
+  pid([](PidP* q) { q->k_rate_i(0) = 2000.0; },
+      "cascaded_pid.k_rate_i[0] = 2000: k_i T = 8 must be < the loop's P gain 6.66667");
+  pid([](PidP* q) { q->k_rate_d(2) = 1.5; }, "cascaded_pid.k_rate_d[2] = 1.5: must be < 1");
+  pid([](PidP* q) { q->rate_d_cutoff = 800.0; }, "cascaded_pid.rate_d_cutoff = 800: corner T = 3.2 must be < pi");
+}
+
 // ---- the input check ---------------------------------------------------------------------------
 
 TEST(ValidationRule, InputPlausibilityLimitsMustBePositiveAndBounded) {
@@ -444,6 +507,9 @@ TEST(ValidationRule, DegradedThresholdMustBeAtLeastOne) {
   CsmcP c = CsmcP::paper();
   c.input_check.rejections_until_degraded = 1;
   EXPECT_EQ(refusal<Csmc>(c), "built");
+  PidP q = PidP::first_principles();
+  q.input_check.rejections_until_degraded = 0;
+  EXPECT_TRUE(starts_with(refusal<Pid>(q), "cascaded_pid.input_check.rejections_until_degraded = 0: must be >= 1"));
 }
 
 }  // namespace

@@ -2,7 +2,8 @@
 // simulator or autopilot that drives them: the command a controller returns, the status bits all
 // controllers share, and the abstract Controller. Each controller's own status bits (1..5) live
 // with that controller (DiEnmpcStatus in control/di_enmpc.hpp, BaselineStatus in
-// control/baseline_core.hpp); docs/safety.md states the contract behind them.
+// control/baseline_core.hpp, CascadedPidStatus in control/cascaded_pid.hpp); docs/safety.md states
+// the contract behind them.
 #pragma once
 
 #include <array>
