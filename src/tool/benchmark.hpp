@@ -391,12 +391,17 @@ inline std::vector<std::pair<ControllerId, std::string>> benchmark_sets() {
 /// The paired comparisons reported: the `balanced` presets against each other (the protocol's
 /// headline, where they exist), then the first protocol's: DI-ENMPC against each baseline, tuned against tuned, the
 /// printed gains against the printed gains, and tuned DI-ENMPC against the baselines' printed
-/// gains (which fly the benchmark better than their tuned ones: docs/results.md).
+/// gains (which fly the benchmark better than their tuned ones: docs/results.md); then the printed
+/// gains against the cascaded PID's first-principles preset.
 inline std::vector<std::pair<std::string, std::string>> table1_comparisons() {
   return {{"di-enmpc/balanced", "enmpc/balanced"}, {"di-enmpc/balanced", "dob-csmc/balanced"},
           {"enmpc/balanced", "dob-csmc/balanced"}, {"di-enmpc/tuned", "enmpc/tuned"},       {"di-enmpc/tuned", "dob-csmc/tuned"},
           {"di-enmpc/paper-fixed", "enmpc/paper"}, {"di-enmpc/paper-fixed", "dob-csmc/paper"},
-          {"di-enmpc/tuned", "enmpc/paper"},       {"di-enmpc/tuned", "dob-csmc/paper"}};
+          {"di-enmpc/tuned", "enmpc/paper"},       {"di-enmpc/tuned", "dob-csmc/paper"},
+          // The autopilots' cascaded PID, untuned, against the other sets no search produced: the
+          // printed gains (docs/baselines.md, "The cascaded PID").
+          {"di-enmpc/paper-fixed", "cascaded-pid/first-principles"}, {"enmpc/paper", "cascaded-pid/first-principles"},
+          {"dob-csmc/paper", "cascaded-pid/first-principles"}};
 }
 
 inline std::string row_id(const Table1Row& r) { return std::string(controller_name(r.controller)) + "/" + r.gains; }
@@ -603,7 +608,8 @@ inline std::string table1_markdown(const Table1& t) {
   }
   md += "\nRMSe and effort E (docs/protocol.md, \"Objective\") over the seeds that did not diverge, with the 95 % t "
         "interval of the mean; divergences with their Clopper–Pearson interval. \"from\": the paper's gains, the "
-        "first protocol's tuning, or protocol v1 (docs/protocol.md). The a1s rate, peak tilt and time on a limit "
+        "first protocol's tuning, protocol v1 (docs/protocol.md), or first principles (the cascaded PID, untuned: "
+        "docs/baselines.md). The a1s rate, peak tilt and time on a limit "
         "are means over every seed (a diverged run counts until it diverged).\n";
   md += "\nPaired comparisons, seed by seed (docs/protocol.md, \"Win, tie, loss\"): the RMSe difference A − B and "
         "the effort difference with their 95 % intervals over the seeds both fly; the paired improvement "
@@ -619,7 +625,12 @@ inline std::string table1_markdown(const Table1& t) {
     };
     const nlohmann::json& x = c["improvement_percent"];
     const std::string base = c["baseline"].get<std::string>(), ours = c["ours"].get<std::string>();
-    const std::string paper = ours.rfind("di-enmpc", 0) != 0 ? "-" : base.rfind("enmpc", 0) == 0 ? "+29.87 %" : "+19.46 %";
+    // The paper's Table I improvements exist for DI-ENMPC against its two baselines only.
+    const bool di = ours.rfind("di-enmpc/", 0) == 0;
+    const std::string paper = !di                               ? "-"
+                              : base.rfind("enmpc/", 0) == 0    ? "+29.87 %"
+                              : base.rfind("dob-csmc/", 0) == 0 ? "+19.46 %"
+                                                                : "-";
     md += "| " + ours + " | " + base + " | " + iv(p["rmse_diff"], "%+.4f") + " | " + iv(p["effort_diff"], "%+.3f") +
           " | " + std::to_string(p["ours_only_survived"].get<int>()) + " / " +
           std::to_string(p["baseline_only_survived"].get<int>()) + " | " +

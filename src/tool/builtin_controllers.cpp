@@ -9,6 +9,7 @@
 #include <deque>
 #include <utility>
 
+#include "helicontrol/control/cascaded_pid.hpp"
 #include "helicontrol/control/di_enmpc.hpp"
 #include "helicontrol/control/dob_csmc.hpp"
 #include "helicontrol/control/enmpc_dob.hpp"
@@ -142,6 +143,34 @@ ControllerEntry dob_csmc_entry() {
        K::field("c2_psi", "", 0.01, 50.0, HELICONTROL_KNOB_AT(c2_psi))});
 }
 
+/// The cascaded PID of small-helicopter autopilots (docs/baselines.md, "The cascaded PID"): its
+/// first-principles preset, untuned, until the protocol's version 3 tunes it with the others. The
+/// position and velocity knobs set the horizontal axes; the vertical channel keeps its rule values.
+ControllerEntry cascaded_pid_entry() {
+  using P = CascadedPidParameters<double>;
+  using K = KnobsOf<P>;
+  ControllerEntry e = make_entry<P, CascadedPidController<double>>("cascaded-pid");
+  e.cpp_type = "CascadedPidParameters";
+  e.cpp_function = "cascaded_pid_parameters";
+  e.cpp_header = "helicontrol/control/cascaded_pid.hpp";
+  e.presets = {make_preset<P>("first-principles", true, "first principles", &P::first_principles)};
+  e.knobs = {
+      K::elements("position_gain", "1/s", 0.1, 5.0, HELICONTROL_KNOB_AT(k_position), {0, 1}, "x, y"),
+      K::elements("velocity_gain", "1/s", 0.2, 10.0, HELICONTROL_KNOB_AT(k_velocity), {0, 1}, "x, y"),
+      K::elements("velocity_integral", "1/s^2", 0.01, 10.0, HELICONTROL_KNOB_AT(k_velocity_i), {0, 1}, "x, y"),
+      K::vector("attitude_gain", "1/s", 0.5, 20.0, HELICONTROL_KNOB_AT(k_attitude)),
+      K::vector("rate_p", "1/s", 1.0, 50.0, HELICONTROL_KNOB_AT(k_rate_p)),
+      K::vector("rate_i", "1/s^2", 0.1, 200.0, HELICONTROL_KNOB_AT(k_rate_i)),
+      K::vector("rate_d", "", 0.01, 0.9, HELICONTROL_KNOB_AT(k_rate_d)),
+      K::field("tilt_limit", "rad", 0.2, 1.0, HELICONTROL_KNOB_AT(tilt_max)),
+      K::elements("alpha_thrust", "", 0.005, 1.0, HELICONTROL_KNOB_AT(command_alpha), {0}, "T_m"),
+      K::elements("alpha_r", "", 0.005, 1.0, HELICONTROL_KNOB_AT(command_alpha), {1, 2, 3}, "T_t, a1s, b1s"),
+  };
+  e.tuning_start = {"first-principles", "first_principles", "CascadedPidParameters<S>::first_principles()", ""};
+  e.first_protocol = 3;  // the protocol's next version tunes it (docs/protocol.md)
+  return e;
+}
+
 }  // namespace
 
 namespace registry_detail {
@@ -152,6 +181,7 @@ void register_builtin_controllers(std::deque<ControllerEntry>* table) {
     e.first_protocol = 0;
     table->push_back(std::move(e));
   }
+  table->push_back(cascaded_pid_entry());
 }
 
 }  // namespace registry_detail

@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "helicontrol/control/cascaded_pid.hpp"
 #include "helicontrol/control/di_enmpc.hpp"
 #include "helicontrol/control/dob_csmc.hpp"
 #include "helicontrol/control/enmpc_dob.hpp"
@@ -24,7 +25,7 @@ using namespace helicontrol::tool;
 
 TEST(ControllerTable, EveryControllerIsFoundByItsNameAndEveryTuningStartIsAPreset) {
   // The built-in controllers first, in Table I's order (a test may register more after them).
-  const std::vector<std::string> builtin = {"di-enmpc", "enmpc", "dob-csmc"};
+  const std::vector<std::string> builtin = {"di-enmpc", "enmpc", "dob-csmc", "cascaded-pid"};
   ASSERT_GE(all_controllers().size(), builtin.size());
   for (std::size_t i = 0; i < builtin.size(); ++i) EXPECT_EQ(all_controllers()[i]->name, builtin[i]);
   for (ControllerId k : all_controllers()) {
@@ -106,13 +107,32 @@ const std::map<std::string, Reader>& documented_parameters(ControllerId k) {
          return V{p.as<DobCsmcParameters<double>>().command_alpha(1), p.as<DobCsmcParameters<double>>().command_alpha(2), p.as<DobCsmcParameters<double>>().command_alpha(3)};
        }},
   };
+  using Pid = CascadedPidParameters<double>;
+  static const std::map<std::string, Reader> pid = {
+      {"position_gain", [](const ControllerParameters& p) { return V{p.as<Pid>().k_position(0), p.as<Pid>().k_position(1)}; }},
+      {"velocity_gain", [](const ControllerParameters& p) { return V{p.as<Pid>().k_velocity(0), p.as<Pid>().k_velocity(1)}; }},
+      {"velocity_integral",
+       [](const ControllerParameters& p) { return V{p.as<Pid>().k_velocity_i(0), p.as<Pid>().k_velocity_i(1)}; }},
+      {"attitude_gain",
+       [](const ControllerParameters& p) { const Pid& q = p.as<Pid>(); return V{q.k_attitude(0), q.k_attitude(1), q.k_attitude(2)}; }},
+      {"rate_p", [](const ControllerParameters& p) { const Pid& q = p.as<Pid>(); return V{q.k_rate_p(0), q.k_rate_p(1), q.k_rate_p(2)}; }},
+      {"rate_i", [](const ControllerParameters& p) { const Pid& q = p.as<Pid>(); return V{q.k_rate_i(0), q.k_rate_i(1), q.k_rate_i(2)}; }},
+      {"rate_d", [](const ControllerParameters& p) { const Pid& q = p.as<Pid>(); return V{q.k_rate_d(0), q.k_rate_d(1), q.k_rate_d(2)}; }},
+      {"tilt_limit", [](const ControllerParameters& p) { return V{p.as<Pid>().tilt_max}; }},
+      {"alpha_thrust", [](const ControllerParameters& p) { return V{p.as<Pid>().command_alpha(0)}; }},
+      {"alpha_r",
+       [](const ControllerParameters& p) {
+         const Pid& q = p.as<Pid>();
+         return V{q.command_alpha(1), q.command_alpha(2), q.command_alpha(3)};
+       }},
+  };
   static const std::map<std::string, const std::map<std::string, Reader>*> by_name = {
-      {"di-enmpc", &di}, {"enmpc", &en}, {"dob-csmc", &dob}};
+      {"di-enmpc", &di}, {"enmpc", &en}, {"dob-csmc", &dob}, {"cascaded-pid", &pid}};
   return *by_name.at(k->name);
 }
 
 TEST(ControllerTable, EveryKnobSetsTheParameterItDocumentsAndNoOther) {
-  for (const char* name : {"di-enmpc", "enmpc", "dob-csmc"}) {  // every built-in controller
+  for (const char* name : {"di-enmpc", "enmpc", "dob-csmc", "cascaded-pid"}) {  // every built-in controller
     const ControllerId k = find_controller(name);
     ASSERT_NE(k, nullptr) << name;
     const std::map<std::string, Reader>& readers = documented_parameters(k);
@@ -121,7 +141,7 @@ TEST(ControllerTable, EveryKnobSetsTheParameterItDocumentsAndNoOther) {
       SCOPED_TRACE(std::string(controller_name(k)) + " " + knob.key);
       ASSERT_TRUE(readers.count(knob.key));
       ControllerParameters p;
-      ASSERT_TRUE(preset_parameters(k, "paper", &p));
+      ASSERT_TRUE(preset_parameters(k, k->presets.front().name, &p));  // its first preset
       // A value inside the range and different from every paper value: the geometric middle, nudged.
       const double v = std::sqrt(knob.lo * knob.hi) * 1.0123;
       ControllerParameters q = p;
