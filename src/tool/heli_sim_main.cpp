@@ -507,7 +507,8 @@ int cmd_corners(const std::string& protocol, std::vector<std::string> set_ids, i
   std::string error;
   if (set_ids.empty())
     set_ids = {"di-enmpc/paper-fixed", "di-enmpc/tuned", "di-enmpc/robust", "di-enmpc/balanced", "enmpc/paper",
-               "enmpc/robust", "enmpc/balanced", "dob-csmc/paper", "dob-csmc/robust", "dob-csmc/balanced"};
+               "enmpc/robust",         "enmpc/balanced", "dob-csmc/paper",  "dob-csmc/robust",   "dob-csmc/balanced",
+               "cascaded-pid/first-principles"};
   std::vector<ControllerSet> sets;
   if (!parse_set_ids(set_ids, &sets, &error)) return fail("--set: " + error);
   std::vector<ScenarioFile> flights;
@@ -583,9 +584,17 @@ int cmd_fronts(const std::string& protocol, const std::string& out, int budget, 
 int finish_suite(const std::string& out, nlohmann::json record) {
   std::vector<std::string> flights = record["flights"].get<std::vector<std::string>>();
   std::vector<std::string> sets = record["sets"].get<std::vector<std::string>>();
+  // Compared seed by seed: the `balanced` presets (the protocol's headline), and the presets from
+  // first principles (the cascaded PID, untuned: docs/baselines.md) against them.
   std::vector<std::string> compared;
-  for (const std::string& id : sets)
-    if (id.size() > 9 && id.compare(id.size() - 9, 9, "/balanced") == 0) compared.push_back(id);
+  for (const std::string& id : sets) {
+    const std::size_t slash = id.find('/');
+    const ControllerId k = slash == std::string::npos ? nullptr : find_controller(id.substr(0, slash));
+    const Preset* preset = k ? find_preset(k, id.substr(slash + 1)) : nullptr;
+    if ((id.size() > 9 && id.compare(id.size() - 9, 9, "/balanced") == 0) ||
+        (preset && preset->origin == "first principles"))
+      compared.push_back(id);
+  }
   record["summary"] = suite_summary(record["runs"], flights, sets, compared);
   std::string md = "Protocol v" + std::to_string(record["protocol"].get<int>()) + " evaluation suite (docs/protocol.md). " +
                    "Per flight and gain set: divergences of the seeds [95 % Clopper–Pearson], and over the seeds " +
@@ -606,7 +615,7 @@ int finish_suite(const std::string& out, nlohmann::json record) {
     }
     md += "\n";
   }
-  md += "\nPaired comparisons of the `balanced` presets per flight (A − B over the seeds both fly, 95 % intervals; "
+  md += "\nPaired comparisons of the `balanced` presets and the cascaded PID's untuned first-principles preset per flight (A − B over the seeds both fly, 95 % intervals; "
         "the outcome for A):\n\n| flight | A | B | RMSe A − B | effort A − B | only A / only B flew | outcome |\n"
         "|---|---|---|---|---|---|---|\n";
   for (const nlohmann::json& fj : record["summary"]["flights"])
@@ -662,7 +671,7 @@ int finish_suite(const std::string& out, nlohmann::json record) {
                                                controller_name(k) + "', '' using 1:2:3 with labels offset 1,1 notitle");
   }
   gp += plot + "\nunset logscale\nset output '" + (fs::path(out) / "suite_rmse.png").string() +
-        "'\nset title 'RMSe of the balanced presets per evaluation flight (mean of the seeds that fly)'\n"
+        "'\nset title 'RMSe of the balanced presets and the first-principles PID per evaluation flight (mean of the seeds that fly)'\n"
         "set style data histograms\nset style fill solid 0.8\nset logscale y\nset ylabel 'RMSe (paper sum)'\n"
         "set xtics rotate by -30\nunset xlabel\n";
   const fs::path bars = fs::path(out) / "suite_rmse.dat";
