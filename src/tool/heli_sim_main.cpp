@@ -653,6 +653,10 @@ int finish_suite(const std::string& out, nlohmann::json record) {
       double r = 0, e = 0;
       bool all = true;
       for (const nlohmann::json& fj : record["summary"]["flights"]) {
+        if (!fj["sets"].contains(id)) {  // a controller without protocol v1's presets (the cascaded PID)
+          all = false;
+          continue;
+        }
         const nlohmann::json& c = fj["sets"][id];
         if (c.is_null() || c["diverged"].get<int>() > 0) all = false;
         else r += c["rmse_mean"].get<double>(), e += c["effort_mean"].get<double>();
@@ -679,8 +683,8 @@ int finish_suite(const std::string& out, nlohmann::json record) {
     for (const nlohmann::json& fj : record["summary"]["flights"]) {
       o << fj["flight"].get<std::string>();
       for (const std::string& id : compared) {
-        const nlohmann::json& c = fj["sets"][id];
-        o << " " << (c.contains("rmse_mean") ? c["rmse_mean"].get<double>() : std::nan(""));
+        const bool has = fj["sets"].contains(id) && fj["sets"][id].contains("rmse_mean");
+        o << " " << (has ? fj["sets"][id]["rmse_mean"].get<double>() : std::nan(""));
       }
       o << "\n";
     }
