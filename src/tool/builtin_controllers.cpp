@@ -22,6 +22,12 @@
 namespace helicontrol::tool {
 namespace {
 
+/// A vector knob searched only from a start preset that has it on (Knob::refinement).
+Knob refinement_vector(Knob k) {
+  k.refinement = true;
+  return k;
+}
+
 ControllerEntry di_enmpc_entry() {
   using P = DiEnmpcParameters<double>;
   using K = KnobsOf<P>;
@@ -68,6 +74,10 @@ ControllerEntry di_enmpc_entry() {
       K::field("max_horizontal_acceleration", "m/s^2", 0.5, 15.0, HELICONTROL_KNOB_AT(max_horizontal_acceleration),
                true),
       K::field("max_vertical_acceleration", "m/s^2", 0.5, 9.5, HELICONTROL_KNOB_AT(max_vertical_acceleration), true),
+      // The servo inversion (extension beyond the paper, method.md §5.7; off in every preset but
+      // the servo-* ones): searched, like a refinement, only from a start that has it on.
+      refinement_vector(K::vector("servo_inversion_tau", "s", 0.005, 0.5, HELICONTROL_KNOB_AT(servo_inversion_tau))),
+      K::field("servo_inversion_target", "s", 0.004, 0.2, HELICONTROL_KNOB_AT(servo_inversion_target), true),
   };
   // The literal paper preset cannot fly (docs/results.md): the single-flight tuning starts from
   // paper-fixed, the corner-plant tuning from refined (docs/robustness.md, "Robust tuning").

@@ -503,7 +503,7 @@ int cmd_objective(const std::string& protocol, const std::vector<std::string>& s
 }
 
 int cmd_corners(const std::string& protocol, std::vector<std::string> set_ids, int latency, int threads,
-                const std::string& out) {
+                const std::string& gains_path, const std::string& out) {
   std::string error;
   if (set_ids.empty())
     set_ids = {"di-enmpc/paper-fixed", "di-enmpc/tuned", "di-enmpc/robust", "di-enmpc/balanced", "enmpc/paper",
@@ -511,6 +511,19 @@ int cmd_corners(const std::string& protocol, std::vector<std::string> set_ids, i
                "cascaded-pid/first-principles"};
   std::vector<ControllerSet> sets;
   if (!parse_set_ids(set_ids, &sets, &error)) return fail("--set: " + error);
+  if (!gains_path.empty()) {  // knob overrides for every set (docs/scenarios.md, "gains")
+    nlohmann::json gains;
+    JsonFileError file_error;
+    if (!load_json_file(gains_path, &gains, &file_error)) return fail(file_error.message(gains_path));
+    for (ControllerSet& set : sets) {
+      JsonErrors errors;
+      apply_knobs(JsonObject(gains, "gains", &errors), &set.params);
+      const ConfigError e = errors.empty() ? validate(set.params) : ConfigError();
+      if (!errors.empty()) return fail("--gains " + gains_path + " for " + set.id() + ":\n" + errors.text());
+      if (!e.ok()) return fail("--gains " + gains_path + " for " + set.id() + ": " + e.message());
+      set.preset += "+gains";
+    }
+  }
   std::vector<ScenarioFile> flights;
   if (!load_protocol_flights(protocol + "/training", &flights, &error)) return fail(error);
   if (!prepare_output_directory(out, &error)) return fail(error);
@@ -1082,6 +1095,8 @@ int heli_sim_main(int argc, char** argv) {
                       "latency every set is told, 0-8 ticks with servo lags 0.05 s (default 1, the protocol's); -1: "
                       "each preset's own")
       ->check(CLI::Range(-1, 8));
+  std::string corners_gains;
+  corners->add_option("--gains", corners_gains, "JSON object of knob overrides applied to every set");
   corners->add_option("--threads", threads, "worker threads")->check(CLI::Range(1, 64));
   corners->add_option("--out", corners_out, "output directory: corners.json, corners.md")->required();
 
@@ -1117,7 +1132,7 @@ int heli_sim_main(int argc, char** argv) {
                          !no_plots);
     if (*scen) return cmd_scenario(name);
     if (*knobs_cmd) return cmd_knobs(markdown);
-    if (*corners) return cmd_corners(corners_protocol, corner_sets, corners_latency, threads, corners_out);
+    if (*corners) return cmd_corners(corners_protocol, corner_sets, corners_latency, threads, corners_gains, corners_out);
     if (*controllers_cmd) return print_output(controller_table_text());
     if (*run) return cmd_run(scenario, controller, preset, gains, seed, latency, out);
     if (*plan) return cmd_plan(scenario, controller, preset, gains, plan_out, !plan_no_plots);

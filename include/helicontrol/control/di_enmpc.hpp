@@ -151,6 +151,18 @@ template <typename S> struct DiEnmpcParameters {
   S max_vertical_acceleration = S(0);
   // ---- end of the optional refinements -----------------------------------------------------------
 
+  // ---- Extension beyond the paper: the servos in the rotational inversion (method.md §5.7;
+  // docs/di_enmpc.md, "The servos in the inversion"). Off (zero) in every preset of the paper and
+  // of the first protocol and protocol v1; on in the "servo-*" presets. ---------------------------
+  /// The first-order lags of the [T_t, a1s, b1s] servos the rotational inversion accounts for, s.
+  /// All zero: off. On: each in (T, 10].
+  Vec3<S> servo_inversion_tau = Vec3<S>::Zero();
+  /// The lag the inversion gives the servos' response to the DI state u_r, s (method.md §5.7): the
+  /// command leads the modelled servo so that it follows u_r with this time constant. In
+  /// [T, min servo_inversion_tau) when on.
+  S servo_inversion_target = S(0);
+  // ---- end of the extension ----------------------------------------------------------------------
+
   /// eqs. (37)-(38) exactly, with the paper's explicit-Euler DI (unstable at 250 Hz: method.md §5.2).
   static DiEnmpcParameters paper() {
     DiEnmpcParameters p;
@@ -183,6 +195,11 @@ template <typename S> struct DiEnmpcParameters {
     b.horizontal = max_horizontal_acceleration;
     b.vertical = max_vertical_acceleration;
     return b;
+  }
+
+  /// True when the servo inversion is on (some servo_inversion_tau > 0).
+  bool servo_inversion_on() const {
+    return servo_inversion_tau(0) > S(0) || servo_inversion_tau(1) > S(0) || servo_inversion_tau(2) > S(0);
   }
 
   TimeScaleParams<S> time_scales() const {
@@ -225,6 +242,11 @@ template <typename S> class DiEnmpcController final : public Controller<S> {
   const Vec3<S>& rotational_state() const noexcept { return u_r_; }     ///< DI state u_r
   const Vec3<S>& translational_applied() const noexcept { return C_t_.value(); }
   const Vec3<S>& rotational_applied() const noexcept { return C_r_.value(); }
+  /// What the rotational servos were last sent: C_r, or with the servo inversion (method.md §5.7)
+  /// its command c.
+  const Vec3<S>& rotational_servo_command() const noexcept { return rotational_command(); }
+  /// The modelled servo positions ŝ of the servo inversion at the next tick (its trim when off).
+  const Vec3<S>& servo_state() const noexcept { return servo_hat_; }
 
   /// u_t = [m g, 0, 0], u_r = hover trim, C = u; the EHGO starts from the measured velocity and
   /// Euler rates, or from zero for a group the input check refuses (docs/safety.md).
@@ -233,6 +255,7 @@ template <typename S> class DiEnmpcController final : public Controller<S> {
     u_r_ = trim_u_r_;
     C_t_.reset(u_t_);
     C_r_.reset(u_r_);
+    servo_command_ = servo_hat_ = servo_mean_ = u_r_;  // the servos at rest on the trim
     latency_.reset(applied_pair());
     rejections_.reset();
     const InputCheckResult<S> check = check_inputs(p_.model, p_.input_check, y0, Reference<S>());
@@ -257,6 +280,7 @@ template <typename S> class DiEnmpcController final : public Controller<S> {
       write_command(out, rejections_.rejected(check.status));
       out->rejected_ticks = rejections_.consecutive();
       if (latency_.on()) latency_.record(applied_pair());
+      if (servo_on_) advance_servo_model();  // the held command keeps moving the servos
       return;
     }
     rejections_.accepted();
@@ -349,6 +373,12 @@ template <typename S> class DiEnmpcController final : public Controller<S> {
 
     // 5. Saturation (the identity on the boxed DI state, as in step 3) and low-pass of u_r (eq. 36).
     C_r_.update(u_r_);
+    // 5b. Extension (method.md §5.7): the servo command that makes the modelled servos follow C_r
+    //     with the target lag, c = ŝ + g ⊙ (C_r − ŝ), boxed; then the servo model over this tick.
+    if (servo_on_) {
+      servo_command_ = box_r_.clamp(servo_hat_ + servo_lead_gain_.cwiseProduct(C_r_.value() - servo_hat_));
+      advance_servo_model();
+    }
 
     // 6. The applied command [C_t,1, C_r]: write_command below.
 
@@ -365,7 +395,8 @@ template <typename S> class DiEnmpcController final : public Controller<S> {
                           rot_meas) == ModelStatus::kNonFinite)
         status |= DiEnmpcStatus::kObserverHeld;
       latency_.record(applied_pair());
-    } else if (update_observer(y, rates_meas, C_t, C_r_.value(), psi_trig, rot) == ModelStatus::kNonFinite) {
+    } else if (update_observer(y, rates_meas, C_t, servo_on_ ? servo_mean_ : C_r_.value(), psi_trig, rot) ==
+               ModelStatus::kNonFinite) {
       status |= DiEnmpcStatus::kObserverHeld;
     }
 
@@ -414,6 +445,18 @@ template <typename S> class DiEnmpcController final : public Controller<S> {
     Vec6<S> tau;
     tau << p.latency_servo_tau(0), S(0), S(0), p.latency_servo_tau(1), p.latency_servo_tau(2), p.latency_servo_tau(3);
     latency_.configure(p.latency_ticks, p.T, tau);
+    servo_on_ = p.servo_inversion_on();
+    if (servo_on_) {
+      using std::exp;
+      const S a_target = S(1) - exp(-p.T / p.servo_inversion_target);
+      for (int i = 0; i < 3; ++i) {
+        const S tau_i = p.servo_inversion_tau(i);
+        servo_decay_(i) = exp(-p.T / tau_i);
+        servo_mean_factor_(i) = (tau_i / p.T) * (S(1) - servo_decay_(i));
+        servo_lead_gain_(i) = a_target / (S(1) - servo_decay_(i));  // (method.md §5.7)
+      }
+    }
+    servo_command_ = servo_hat_ = servo_mean_ = u_r_;
   }
 
   /// The EHGO update of step 7 with the inputs C_t, C_r that acted on the measured state, the
@@ -435,8 +478,20 @@ template <typename S> class DiEnmpcController final : public Controller<S> {
   /// The applied command [C_t; C_r], as the latency ring keeps it.
   Vec6<S> applied_pair() const noexcept {
     Vec6<S> u;
-    u << C_t_.value(), C_r_.value();
+    u << C_t_.value(), rotational_command();
     return u;
+  }
+
+  /// What the rotational servos are sent: C_r, or with the servo inversion its lead command.
+  const Vec3<S>& rotational_command() const noexcept { return servo_on_ ? servo_command_ : C_r_.value(); }
+
+  /// The servo model over one tick with the command c held (method.md §5.7; the latency
+  /// predictor's, control/latency.hpp): the mean over the tick, ŝ + (c − ŝ)(1 − (τ/T)(1 − e^(−T/τ))),
+  /// which the EHGO takes as the input that acted, and ŝ at the next tick, c + (ŝ − c) e^(−T/τ).
+  void advance_servo_model() noexcept {
+    const Vec3<S>& c = servo_command_;
+    servo_mean_ = c + servo_mean_factor_.cwiseProduct(servo_hat_ - c);
+    servo_hat_ = c + servo_decay_.cwiseProduct(servo_hat_ - c);
   }
 
   /// The predictor's models (control/latency.hpp), those of the EHGO (eq. 34): v' = F_T(C_t) at
@@ -474,7 +529,7 @@ template <typename S> class DiEnmpcController final : public Controller<S> {
   /// saturation limits M_t (T_min > 0 > -M_t,1) and M_r, so eq. (36)'s sat() is the identity on them.
   void write_command(ControlCommand<S>* out, std::uint32_t status) const noexcept {
     const Vec3<S>& C_t = C_t_.value();
-    const Vec3<S>& C_r = C_r_.value();
+    const Vec3<S>& C_r = rotational_command();
     out->commanded = Vec4<S>(u_t_(0), u_r_(0), u_r_(1), u_r_(2));
     out->saturated = out->commanded;
     out->applied = Vec4<S>(C_t(0), C_r(0), C_r(1), C_r(2));
@@ -515,6 +570,14 @@ template <typename S> class DiEnmpcController final : public Controller<S> {
   RejectionCounter rejections_;
   PredictedState<S> law_state_;
   LatencyCompensator<S, 6> latency_;  ///< applied [C_t; C_r] of the last ticks, the servo model (control/latency.hpp)
+  // The servo inversion (extension, method.md §5.7); off unless p.servo_inversion_on().
+  bool servo_on_ = false;
+  Vec3<S> servo_lead_gain_ = Vec3<S>::Ones();     ///< g = (1 − e^(−T/τ_d)) / (1 − e^(−T/τ))
+  Vec3<S> servo_decay_ = Vec3<S>::Zero();         ///< e^(−T/τ)
+  Vec3<S> servo_mean_factor_ = Vec3<S>::Zero();   ///< (τ/T)(1 − e^(−T/τ))
+  Vec3<S> servo_command_ = Vec3<S>::Zero();       ///< c, sent to the servos
+  Vec3<S> servo_hat_ = Vec3<S>::Zero();           ///< ŝ, the modelled servo positions at the tick
+  Vec3<S> servo_mean_ = Vec3<S>::Zero();          ///< the modelled servo positions averaged over the last tick
 };
 
 template <typename S> ConfigError DiEnmpcParameters<S>::validate() const {
@@ -563,6 +626,35 @@ template <typename S> ConfigError DiEnmpcParameters<S>::validate() const {
          "di_enmpc.tilt_thrust_fraction", static_cast<double>(tilt_thrust_fraction),
          "tilt_thrust_fraction * M_t[0] must be > m g (0: off): the tilted thrust must carry the weight");
   c.merge(observer.validate_discrete(T));
+  // The servo inversion (extension, method.md §5.7): a lead of a servo slower than its target.
+  if (servo_inversion_on()) {
+    char rule[160];
+    for (int i = 0; i < 3; ++i) {
+      std::snprintf(rule, sizeof rule, "must lie in (T, 10] s = (%.6g, 10] when the servo inversion is on",
+                    static_cast<double>(T));
+      c.rule(servo_inversion_tau(i) > T && servo_inversion_tau(i) <= S(10), "di_enmpc.servo_inversion_tau",
+             static_cast<double>(servo_inversion_tau(i)), rule);
+    }
+    const S slowest_lead = servo_inversion_tau.minCoeff();
+    std::snprintf(rule, sizeof rule,
+                  "must lie in [T, min servo_inversion_tau) = [%.6g, %.6g) s: the inversion speeds the servos up",
+                  static_cast<double>(T), static_cast<double>(slowest_lead));
+    c.rule(servo_inversion_target >= T && servo_inversion_target < slowest_lead, "di_enmpc.servo_inversion_target",
+           static_cast<double>(servo_inversion_target), rule);
+    // The servo as a time scale of the rotational loop (method.md §5.7): the lag it keeps must lie
+    // below the attitude horizon, else no inversion of it is meant.
+    std::snprintf(rule, sizeof rule, "must be < eps_r = %.6g s (the servo lag below the attitude horizon, method.md §5.7)",
+                  static_cast<double>(eps_r));
+    c.rule(servo_inversion_target < eps_r, "di_enmpc.servo_inversion_target", static_cast<double>(servo_inversion_target),
+           rule);
+    // One servo model: the latency predictor's lags of the rotational servos, when it has them,
+    // are the inversion's.
+    if (latency_ticks > 0)
+      for (int i = 0; i < 3; ++i)
+        c.rule(latency_servo_tau(i + 1) == S(0) || latency_servo_tau(i + 1) == servo_inversion_tau(i),
+               "di_enmpc.latency_servo_tau", static_cast<double>(latency_servo_tau(i + 1)),
+               "must be 0 or equal servo_inversion_tau for T_t, a1s, b1s (one servo model)");
+  }
   // The ENMPC error dynamics of both loops (eqs. 6, 10) sampled at T.
   if (c.result().ok()) {
     const auto K_t = enmpc_gains<2>(eps_t, "di_enmpc.eps_t");  // k_p, k_v (eqs. 6, 10)
