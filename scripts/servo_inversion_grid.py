@@ -67,6 +67,8 @@ for on in (True, False):
         else:
             del gains["servo_inversion_target"]
         r = fly(gains)
+        if not on:
+            point["servo_inversion_target"] = None  # not flown: the inversion is off
         rows.append({"inversion": "on" if on else "off", **point, **r})
         print(rows[-1], flush=True)
 

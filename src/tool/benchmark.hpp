@@ -608,8 +608,8 @@ inline std::string table1_markdown(const Table1& t) {
   }
   md += "\nRMSe and effort E (docs/protocol.md, \"Objective\") over the seeds that did not diverge, with the 95 % t "
         "interval of the mean; divergences with their Clopper–Pearson interval. \"from\": the paper's gains, the "
-        "first protocol's tuning, protocol v1 (docs/protocol.md), or first principles (the cascaded PID, untuned: "
-        "docs/baselines.md). The a1s rate, peak tilt and time on a limit "
+        "first protocol's tuning, protocol v1 (docs/protocol.md), first principles (the cascaded PID, untuned: "
+        "docs/baselines.md), or the extension (DI-ENMPC's servo inversion, beyond the paper: docs/di_enmpc.md). The a1s rate, peak tilt and time on a limit "
         "are means over every seed (a diverged run counts until it diverged).\n";
   md += "\nPaired comparisons, seed by seed (docs/protocol.md, \"Win, tie, loss\"): the RMSe difference A − B and "
         "the effort difference with their 95 % intervals over the seeds both fly; the paired improvement "

@@ -16,6 +16,7 @@
 #include "helicontrol/control/protocol_presets.hpp"
 #include "helicontrol/control/refined_presets.hpp"
 #include "helicontrol/control/robust_presets.hpp"
+#include "helicontrol/control/servo_presets.hpp"
 #include "helicontrol/control/tuned_presets.hpp"
 #include "tool/controller_registry.hpp"
 
@@ -54,7 +55,9 @@ ControllerEntry di_enmpc_entry() {
                preset("paper-fixed+hub", false, "first protocol", refinement(Refinement::kHubStiffness)),
                preset("paper-fixed+servo", false, "first protocol", refinement(Refinement::kServoAwareEpsR)),
                preset("paper-fixed+tilt", false, "first protocol", refinement(Refinement::kTiltFromThrust)),
-               preset("paper-fixed+governor", false, "first protocol", refinement(Refinement::kGovernor))};
+               preset("paper-fixed+governor", false, "first protocol", refinement(Refinement::kGovernor)),
+               // The servo inversion, beyond the paper (method.md §5.7; servo_presets.hpp).
+               preset("servo-tuned", false, "extension", &servo_tuned_di_enmpc_parameters<double>)};
   e.knobs = {
       K::field("eps_t", "s", 0.2, 5.0, HELICONTROL_KNOB_AT(eps_t)),
       K::field("eps_r", "s", 0.02, 1.0, HELICONTROL_KNOB_AT(eps_r)),

@@ -508,7 +508,7 @@ int cmd_corners(const std::string& protocol, std::vector<std::string> set_ids, i
   if (set_ids.empty())
     set_ids = {"di-enmpc/paper-fixed", "di-enmpc/tuned", "di-enmpc/robust", "di-enmpc/balanced", "enmpc/paper",
                "enmpc/robust",         "enmpc/balanced", "dob-csmc/paper",  "dob-csmc/robust",   "dob-csmc/balanced",
-               "cascaded-pid/first-principles"};
+               "di-enmpc/servo-tuned", "cascaded-pid/first-principles"};
   std::vector<ControllerSet> sets;
   if (!parse_set_ids(set_ids, &sets, &error)) return fail("--set: " + error);
   if (!gains_path.empty()) {  // knob overrides for every set (docs/scenarios.md, "gains")
@@ -885,7 +885,7 @@ int cmd_margins(const std::string& scenario_path, const std::string& out, const 
     o.compensation.mode = v > 0 ? MarginCompensation::Mode::kFixed : MarginCompensation::Mode::kNone;
     o.compensation.latency_ticks = static_cast<int>(v);
   }
-  o.sweeps = MarginSweeps{false, false, false, false};
+  o.sweeps = MarginSweeps{false, false, false, false, false};
   std::size_t start = 0;
   while (start <= sweeps.size()) {
     const std::size_t comma = std::min(sweeps.find(',', start), sweeps.size());
@@ -894,7 +894,8 @@ int cmd_margins(const std::string& scenario_path, const std::string& out, const 
     else if (w == "rate") o.sweeps.rate = true;
     else if (w == "effectiveness") o.sweeps.effectiveness = true;
     else if (w == "estimate") o.sweeps.estimate = true;
-    else return fail("--sweeps: \"" + w + "\" is not delay, rate, effectiveness or estimate");
+    else if (w == "lag") o.sweeps.lag = true;
+    else return fail("--sweeps: \"" + w + "\" is not delay, rate, effectiveness, lag or estimate");
     start = comma + 1;
   }
   if (!prepare_output_directory(out, &error)) return fail(error);  // before the flights
@@ -1080,7 +1081,7 @@ int heli_sim_main(int argc, char** argv) {
   margins->add_option("--seeds", margin_seeds, "seeds (default: the scenario's)");
   margins->add_option("--latency-ticks", margins_latency,
                       "what the controllers are told: N ticks (0-8), or matched (each point's delay); default: their own");
-  margins->add_option("--sweeps", margins_sweeps, "comma-separated: delay, rate, effectiveness, estimate (default: all)");
+  margins->add_option("--sweeps", margins_sweeps, "comma-separated: delay, rate, effectiveness, lag, estimate (default: all)");
   margins->add_option("--threads", threads, "worker threads")->check(CLI::Range(1, 64));
   margins->add_flag("--no-plots", no_plots, "skip the PNG plots");
 

@@ -8,6 +8,9 @@
 //    dead band, quantum) with every rate limit scaled by a fraction f, from 4 down to 0.1;
 //  - effectiveness: every input's actuator effectiveness scaled by k, 0.5 to 2 (a gain margin's
 //    analogue: the plant's inputs act k times as strongly as the controller's model says);
+//  - lag: every actuator lag scaled by λ, 0.25 to 4 (the servos slower or faster than the nominal
+//    0.05 s); a controller told a delay keeps its servo lag model at the scenario's own lags, so
+//    the sweep measures a wrong servo model, not a matched one;
 //  - estimate: 1, 2 and 3 ticks of delay with the controller told one tick less, the delay and
 //    one tick more (what a wrong latency estimate costs).
 // A point converges when every seed does: the run does not diverge (the simulator's rule: a
@@ -49,7 +52,7 @@ struct MarginCompensation {
 
 /// The sweeps a margins run flies.
 struct MarginSweeps {
-  bool delay = true, rate = true, effectiveness = true, estimate = true;
+  bool delay = true, rate = true, effectiveness = true, estimate = true, lag = true;
 };
 
 struct MarginOptions {
@@ -63,6 +66,7 @@ struct MarginOptions {
 /// The grids (fixed, so that records made at different times compare point by point).
 inline std::vector<double> margin_rate_fractions() { return {4, 2, 1.5, 1.25, 1, 0.8, 0.65, 0.5, 0.4, 0.3, 0.25, 0.2, 0.15, 0.1}; }
 inline std::vector<double> margin_effectiveness_scales() { return {0.5, 0.6, 0.7, 0.8, 0.9, 1, 1.1, 1.25, 1.5, 1.75, 2}; }
+inline std::vector<double> margin_lag_scales() { return {0.25, 0.5, 0.75, 1, 1.25, 1.5, 2, 2.5, 3, 4}; }
 constexpr int kMarginMaxQuarterTicks = 4 * 8;
 
 /// One point of a sweep: the scenario flown and the delay the controllers are told there.
@@ -73,6 +77,10 @@ struct MarginPoint {
   int sensor_ticks = 0, command_ticks = 0;
   double computation_s = 0;
   Scenario<double> scenario;
+  /// The lag sweep: the servo lag model a controller told a delay keeps (the base scenario's lags);
+  /// false elsewhere (the point's own lags).
+  bool base_servo_model = false;
+  Vec4<double> base_actuator_tau = Vec4<double>::Zero();
 };
 
 /// Adds `ticks` whole ticks of delay, split between the sensors and the command (sensors first),
@@ -124,6 +132,14 @@ inline std::vector<MarginPoint> margin_points(const Scenario<double>& base, cons
       p.scenario.actuator_effectiveness = k * base.actuator_effectiveness;
       v.push_back(p);
     }
+  if (sweeps.lag)
+    for (double l : margin_lag_scales()) {
+      MarginPoint p{"lag", l, -1, 0, 0, 0, base};
+      p.scenario.actuator_tau = l * base.actuator_tau;
+      p.base_servo_model = true;
+      p.base_actuator_tau = base.actuator_tau;
+      v.push_back(p);
+    }
   if (sweeps.estimate)
     for (int d = 1; d <= 3; ++d)
       for (int told = d - 1; told <= d + 1; ++told) {
@@ -143,7 +159,7 @@ inline ControllerParameters margin_parameters(const ControllerSet& set, const Ma
   else if (c.mode == MarginCompensation::Mode::kMatched) told = scenario_delay_ticks(p.scenario);
   told = std::min(told, kMaxLatencyTicks);
   set_latency_ticks(&params, told);
-  if (told > 0) set_latency_servo_tau(&params, p.scenario.actuator_tau);
+  if (told > 0) set_latency_servo_tau(&params, p.base_servo_model ? p.base_actuator_tau : p.scenario.actuator_tau);
   return params;
 }
 
@@ -287,6 +303,19 @@ inline bool run_margins(const ScenarioFile& file, const MarginOptions& o, nlohma
       }
       e["range"] = {lo, hi};  // -1: not even at 1
     }
+    if (sweeps.contains("lag")) {
+      nlohmann::json& l = sweeps["lag"];
+      const nlohmann::json& pts = l["points"];
+      std::size_t one = 0;
+      while (one < pts.size() && pts[one]["x"].get<double>() != 1.0) ++one;
+      double lo = -1, hi = -1;
+      if (one < pts.size() && all(pts[one])) {
+        lo = hi = 1.0;
+        for (std::size_t i = one; i-- > 0 && all(pts[i]);) lo = pts[i]["x"].get<double>();
+        for (std::size_t i = one + 1; i < pts.size() && all(pts[i]); ++i) hi = pts[i]["x"].get<double>();
+      }
+      l["range"] = {lo, hi};  // -1: not even at the nominal lags
+    }
     sets[o.sets[c].id()] = sweeps;
   }
   nlohmann::json seeds = nlohmann::json::array();
@@ -318,13 +347,14 @@ inline std::string margins_markdown(const nlohmann::json& record) {
   const auto first = sets.begin();
   if (first == sets.end()) return md;
   const nlohmann::json& any = first.value();
-  if (any.contains("delay") || any.contains("rate") || any.contains("effectiveness")) {
+  if (any.contains("delay") || any.contains("rate") || any.contains("effectiveness") || any.contains("lag")) {
     md += "| set | RMSe, nominal |";
     std::string rule = "|---|---|";
     if (any.contains("delay")) md += " delay margin |", rule += "---|";
     if (any.contains("rate")) md += " lowest rate limit (x class) | class servos: converged, RMSe | time on rate limit |",
                               rule += "---|---|---|";
     if (any.contains("effectiveness")) md += " effectiveness range |", rule += "---|";
+    if (any.contains("lag")) md += " servo lag range (x 0.05 s) |", rule += "---|";
     md += "\n" + rule + "\n";
     for (auto it = sets.begin(); it != sets.end(); ++it) {
       const nlohmann::json& s = it.value();
@@ -348,6 +378,10 @@ inline std::string margins_markdown(const nlohmann::json& record) {
       }
       if (s.contains("effectiveness")) {
         const double lo = s["effectiveness"]["range"][0].get<double>(), hi = s["effectiveness"]["range"][1].get<double>();
+        md += lo < 0 ? " none |" : fmt(" %.2f to ", lo) + fmt("%.2f |", hi);
+      }
+      if (s.contains("lag")) {
+        const double lo = s["lag"]["range"][0].get<double>(), hi = s["lag"]["range"][1].get<double>();
         md += lo < 0 ? " none |" : fmt(" %.2f to ", lo) + fmt("%.2f |", hi);
       }
       md += "\n";
@@ -378,7 +412,8 @@ inline bool margins_plot_files(const std::filesystem::path& dir, const nlohmann:
   };
   const Axis sweeps[] = {{"delay", "total delay (ticks)", "[0:8]"},
                          {"rate", "servo rate limit (fraction of the class rate)", "[0.1:4]"},
-                         {"effectiveness", "actuator effectiveness scale k", "[0.5:2]"}};
+                         {"effectiveness", "actuator effectiveness scale k", "[0.5:2]"},
+                         {"lag", "actuator lag scale (x the scenario's)", "[0.25:4]"}};
   std::string gp = "set terminal pngcairo size 1800,600 noenhanced\nset grid\nset key top left\n";
   const nlohmann::json& sets = record["sets"];
   for (const auto& [sweep, label, range] : sweeps) {

@@ -22,6 +22,27 @@ const std::vector<MarginPoint> points_of(const std::string& sweep, const Scenari
   return v;
 }
 
+// The lag sweep scales every actuator lag and nothing else; a controller told a delay keeps the
+// servo lag model of the base scenario (a wrong model is what the sweep measures).
+TEST(MarginGrid, TheLagSweepScalesTheLagsAndKeepsTheToldServoModel) {
+  const Scenario<double> base = Scenario<double>::paper_benchmark();
+  const std::vector<MarginPoint> l = points_of("lag", base);
+  ASSERT_EQ(l.size(), margin_lag_scales().size());
+  std::string error;
+  std::vector<ControllerSet> sets;
+  ASSERT_TRUE(parse_set_ids({"enmpc/paper"}, &sets, &error)) << error;
+  MarginCompensation fixed;
+  fixed.mode = MarginCompensation::Mode::kFixed;
+  fixed.latency_ticks = 1;
+  for (const MarginPoint& p : l) {
+    EXPECT_EQ(p.scenario.actuator_tau, p.x * base.actuator_tau);
+    EXPECT_EQ(p.scenario.command_delay_ticks, base.command_delay_ticks);
+    EXPECT_EQ(p.scenario.actuator_effectiveness, base.actuator_effectiveness);
+    const ControllerParameters told = margin_parameters(sets[0], p, fixed);
+    EXPECT_EQ(told.as<EnmpcDobParameters<double>>().latency_servo_tau, base.actuator_tau) << p.x;
+  }
+}
+
 TEST(MarginGrid, DelaysSplitSensorsFirstAndQuartersAreTheComputationDelay) {
   const Scenario<double> base = Scenario<double>::paper_benchmark();
   const std::vector<MarginPoint> d = points_of("delay", base);
@@ -87,7 +108,7 @@ TEST(Margins, AThrustLimitedPlantIsNeverCountedAsConverged) {
   f.scenario = roa_base();
   f.scenario.duration_s = 10;
   MarginOptions o;
-  o.sweeps = MarginSweeps{false, false, true, false};
+  o.sweeps = MarginSweeps{false, false, true, false, false};
   o.threads = 2;
   for (const char* id : {"di-enmpc/tuned", "enmpc/paper", "dob-csmc/paper"}) {
     std::string error;

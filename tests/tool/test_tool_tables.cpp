@@ -82,6 +82,12 @@ const std::map<std::string, Reader>& documented_parameters(ControllerId k) {
       {"max_horizontal_acceleration",
        [](const ControllerParameters& p) { return V{p.as<DiEnmpcParameters<double>>().max_horizontal_acceleration}; }},
       {"max_vertical_acceleration", [](const ControllerParameters& p) { return V{p.as<DiEnmpcParameters<double>>().max_vertical_acceleration}; }},
+      {"servo_inversion_tau",
+       [](const ControllerParameters& p) {
+         const auto& q = p.as<DiEnmpcParameters<double>>();
+         return V{q.servo_inversion_tau(0), q.servo_inversion_tau(1), q.servo_inversion_tau(2)};
+       }},
+      {"servo_inversion_target", [](const ControllerParameters& p) { return V{p.as<DiEnmpcParameters<double>>().servo_inversion_target}; }},
   };
   static const std::map<std::string, Reader> en = {
       {"H_t", [](const ControllerParameters& p) { return V{p.as<EnmpcDobParameters<double>>().H_t}; }},
