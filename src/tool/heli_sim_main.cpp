@@ -1071,7 +1071,7 @@ int heli_sim_main(int argc, char** argv) {
   suite->add_option("--seeds-from", suite_seeds_from, "fly seeds N..N+19 on every flight instead of the files' (fresh seeds)")
       ->check(CLI::Range(0LL, 1000000000LL));
 
-  std::string margins_out = "out/margins", margins_latency, margins_sweeps = "delay,rate,effectiveness,estimate";
+  std::string margins_out = "out/margins", margins_latency, margins_sweeps = "delay,rate,effectiveness,lag,estimate";
   std::vector<std::string> margin_sets;
   std::vector<long long> margin_seeds;
   CLI::App* margins = app.add_subcommand("margins", "measured margins: delay, servo rate limit, effectiveness (docs/robustness.md)");
