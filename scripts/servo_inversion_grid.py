@@ -3,8 +3,8 @@
 the inversion"), on the protocol's training runs only (its 8 flights on its 8 corners, told 1 tick
 and servo lags of 0.05 s; `heli-sim corners`, which also flies the 8 complement corners).
 
-From the `tuned` preset (the first protocol's fast gains: eps_t 0.579 s, alpha_t of phi_d, theta_d
-0.0986), with the servo inversion on at the class's nominal lag servo_inversion_tau = 0.05 s, over
+From the `tuned` preset (the first protocol's fast gains: eps_t 0.579 s, alpha_t of phi_d 0.0986
+and of theta_d 0.95), with the servo inversion on at the class's nominal lag servo_inversion_tau = 0.05 s, over
   eps_r  in 0.205 (tuned's), 0.22, 0.25, 0.27, 0.30 s
   eps4   in 0.04, 0.07 (tuned's 0.0698 rounded), 0.10
   servo_inversion_target in 0.006, 0.01, 0.02 s

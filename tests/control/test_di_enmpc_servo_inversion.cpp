@@ -10,6 +10,7 @@
 #include "helicontrol/control/protocol_presets.hpp"
 #include "helicontrol/control/refined_presets.hpp"
 #include "helicontrol/control/robust_presets.hpp"
+#include "helicontrol/control/servo_presets.hpp"
 #include "helicontrol/control/tuned_presets.hpp"
 
 namespace helicontrol {
@@ -88,6 +89,28 @@ TEST(DiEnmpcServoInversion, TheModelledServosFollowTheLowPassedDiStateWithTheTar
     ++checked;
   }
   EXPECT_GT(checked, 100);
+}
+
+// Float, as the firmware builds it: the servo-tuned preset in float builds, and a held hover
+// measurement with a displaced reference gives finite commands inside the box on every tick (the
+// safety contract, docs/safety.md), the servo command included.
+TEST(DiEnmpcServoInversion, FloatServoTunedStepsStayFiniteAndBoxed) {
+  const DiEnmpcParameters<float> p = servo_tuned_di_enmpc_parameters<float>();
+  ASSERT_TRUE(p.servo_inversion_on());
+  auto c = DiEnmpcController<float>::create(p);
+  ASSERT_TRUE(c.ok()) << c.error().message();
+  Measurement<float> y;
+  y.position = Vec3<float>(0.f, 0.f, -3.5f);
+  c->reset(y);
+  const Reference<float> r = Reference<float>::hold(Vec3<float>(2.f, -2.f, -4.f));
+  ControlCommand<float> out;
+  for (int k = 0; k < 500; ++k) {
+    c->step(y, r, &out);
+    ASSERT_TRUE(all_finite(out.applied)) << k;
+    ASSERT_GE(out.applied(0), p.T_min());
+    ASSERT_LE(out.applied(0), p.M_t(0));
+    for (int i = 0; i < 3; ++i) ASSERT_LE(std::abs(out.applied(1 + i)), p.M_r(i)) << k;
+  }
 }
 
 }  // namespace

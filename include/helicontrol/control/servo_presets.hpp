@@ -11,7 +11,7 @@
 
 namespace helicontrol {
 
-/// "servo-tuned": `tuned` (ε_t 0.579 s, α_t of φ_d and θ_d 0.0986: the first protocol's fast outer
+/// "servo-tuned": `tuned` (ε_t 0.579 s, α_t of φ_d 0.0986 and of θ_d 0.95: the first protocol's fast outer
 /// loop, unchanged) with the servo inversion at the class's nominal lag 0.05 s and the grid's
 /// choice of the inner loop, told the protocol's latency (1 tick, servo lags 0.05 s) as the grid
 /// flew it.
