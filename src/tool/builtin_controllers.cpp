@@ -158,7 +158,7 @@ ControllerEntry dob_csmc_entry() {
 
 /// The cascaded PID of small-helicopter autopilots (docs/baselines.md, "The cascaded PID"): its
 /// first-principles preset, untuned, until the protocol's version 3 tunes it with the others. The
-/// position and velocity knobs set the horizontal axes; the vertical channel keeps its rule values.
+/// position and velocity knobs set the horizontal axes and the vertical ones the z axis.
 ControllerEntry cascaded_pid_entry() {
   using P = CascadedPidParameters<double>;
   using K = KnobsOf<P>;
@@ -171,6 +171,9 @@ ControllerEntry cascaded_pid_entry() {
       K::elements("position_gain", "1/s", 0.1, 5.0, HELICONTROL_KNOB_AT(k_position), {0, 1}, "x, y"),
       K::elements("velocity_gain", "1/s", 0.2, 10.0, HELICONTROL_KNOB_AT(k_velocity), {0, 1}, "x, y"),
       K::elements("velocity_integral", "1/s^2", 0.01, 10.0, HELICONTROL_KNOB_AT(k_velocity_i), {0, 1}, "x, y"),
+      // The vertical channel: its collective sees the velocity noise directly (docs/baselines.md).
+      K::elements("vertical_position_gain", "1/s", 0.2, 10.0, HELICONTROL_KNOB_AT(k_position), {2}, "z"),
+      K::elements("vertical_velocity_gain", "1/s", 0.5, 20.0, HELICONTROL_KNOB_AT(k_velocity), {2}, "z"),
       K::vector("attitude_gain", "1/s", 0.5, 20.0, HELICONTROL_KNOB_AT(k_attitude)),
       K::vector("rate_p", "1/s", 1.0, 50.0, HELICONTROL_KNOB_AT(k_rate_p)),
       K::vector("rate_i", "1/s^2", 0.1, 200.0, HELICONTROL_KNOB_AT(k_rate_i)),

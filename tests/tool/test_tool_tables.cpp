@@ -117,6 +117,8 @@ const std::map<std::string, Reader>& documented_parameters(ControllerId k) {
   static const std::map<std::string, Reader> pid = {
       {"position_gain", [](const ControllerParameters& p) { return V{p.as<Pid>().k_position(0), p.as<Pid>().k_position(1)}; }},
       {"velocity_gain", [](const ControllerParameters& p) { return V{p.as<Pid>().k_velocity(0), p.as<Pid>().k_velocity(1)}; }},
+      {"vertical_position_gain", [](const ControllerParameters& p) { return V{p.as<Pid>().k_position(2)}; }},
+      {"vertical_velocity_gain", [](const ControllerParameters& p) { return V{p.as<Pid>().k_velocity(2)}; }},
       {"velocity_integral",
        [](const ControllerParameters& p) { return V{p.as<Pid>().k_velocity_i(0), p.as<Pid>().k_velocity_i(1)}; }},
       {"attitude_gain",

@@ -1,4 +1,21 @@
-// The open controller table (tool/controller_registry.hpp, docs/extending.md): what a
+// The open controller table, the corner study and DI-ENMPC's servo inversion on the protocol's
+// corners: three groups of the tools' tests in one translation unit (the tools' headers compile
+// slowly; one binary per folder, docs/conventions.md).
+#include <algorithm>
+#include <set>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "helicontrol/control/di_enmpc.hpp"
+#include "tool/corners.hpp"
+
+namespace helicontrol::tool {
+namespace {
+
+// ---- The open controller table (tool/controller_registry.hpp, docs/extending.md): what a
 // registration is refused for, and that a controller registered from outside the built-in list
 // reaches the places the tools read (names, presets, knobs, scenario sections, Table I's sets,
 // construction, the generated headers' includes).
@@ -6,16 +23,6 @@
 // These tests register into the process's one table. ctest runs every test in a process of its
 // own (gtest_discover_tests); run in one process, the built-in controllers stay the first entries
 // and a test below never counts the whole table.
-#include <sstream>
-#include <string>
-#include <vector>
-
-#include <gtest/gtest.h>
-
-#include "tool/protocol.hpp"
-
-namespace helicontrol::tool {
-namespace {
 
 /// A controller of the test's own: it holds one command, the centre of its box scaled by `level`.
 struct HoldParameters {
@@ -172,6 +179,107 @@ TEST(ControllerRegistry, TheFirstProtocolsControllersAndTheirHeaders) {
   const auto jobs = front_jobs();
   ASSERT_EQ(jobs.size(), 15u);
   for (std::size_t j = 0; j < jobs.size(); ++j) EXPECT_EQ(jobs[j].first, first[j / 5]) << j;
+}
+
+// ---- The corner study's box (tool/corners.hpp): the full 2^4 factorial holds the protocol's half
+// fraction (corner_plant, docs/protocol.md "Plants") once, with the protocol's seeds, and its
+// complement with seeds of their own.
+
+TEST(CornerStudy, TheFullFactorialHoldsTheProtocolsHalfFractionOnce) {
+  const Scenario<double> base = Scenario<double>::tuning();
+  std::set<int> protocol;
+  for (int k = 0; k < 16; ++k) {
+    const Scenario<double> s = full_corner_plant(base, k);
+    const int c = protocol_corner_of(k);
+    if (c < 0) continue;
+    EXPECT_TRUE(protocol.insert(c).second) << "protocol corner " << c << " twice";
+    const Scenario<double> p = corner_plant(base, c);
+    EXPECT_EQ(s.perturbation.mass_scale, p.perturbation.mass_scale) << k;
+    EXPECT_EQ(s.perturbation.inertia_scale, p.perturbation.inertia_scale) << k;
+    EXPECT_EQ(s.perturbation.K_beta, p.perturbation.K_beta) << k;
+    EXPECT_EQ(s.actuator_tau, p.actuator_tau) << k;
+  }
+  EXPECT_EQ(protocol.size(), 8u);
+  // Every level of every factor on eight corners: a full factorial.
+  for (int b = 0; b < 4; ++b) {
+    int high = 0;
+    for (int k = 0; k < 16; ++k) high += (k >> b) & 1;
+    EXPECT_EQ(high, 8);
+  }
+}
+
+TEST(CornerStudy, RunsKeepTheProtocolsSeedsOnItsCornersAndOthersElsewhere) {
+  ScenarioFile f;
+  f.name = "flight";
+  f.scenario = Scenario<double>::tuning();
+  const std::vector<TrainingRun> runs = corner_runs({f, f});
+  ASSERT_EQ(runs.size(), 32u);
+  const std::vector<TrainingRun> protocol = training_runs({f, f});
+  std::set<std::uint64_t> seeds;
+  for (const TrainingRun& r : runs) {
+    EXPECT_TRUE(seeds.insert(r.scenario.seeds.front()).second) << "seed twice: " << r.scenario.seeds.front();
+    const int c = protocol_corner_of(r.corner);
+    if (c < 0) continue;
+    const TrainingRun& p = protocol[static_cast<std::size_t>((r.flight - 1) * 8 + c)];
+    EXPECT_EQ(p.corner, c);
+    EXPECT_EQ(r.scenario.seeds, p.scenario.seeds);
+  }
+}
+
+// ---- DI-ENMPC's servo inversion (method.md §5.7) on the protocol's stiff-hub and slow-servo corners at
+// fast gains: the printed form (`tuned`) diverges there, the extension (`servo-tuned`, the same
+// outer loop) flies every run. The runs are the protocol's training runs (tool/protocol.hpp,
+// docs/protocol.md), told 1 tick and servo lags of 0.05 s as the protocol tells every set.
+
+struct CornerRuns {
+  int runs = 0, diverged = 0;
+};
+
+CornerRuns fly_corners(const std::string& set_id, const std::vector<int>& corners) {
+  std::vector<ScenarioFile> flights;
+  std::string error;
+  EXPECT_TRUE(load_protocol_flights(std::string(HELICONTROL_SOURCE_DIR) + "/examples/protocol/v1/training", &flights,
+                                    &error))
+      << error;
+  std::vector<TrainingRun> runs;
+  for (const TrainingRun& r : corner_runs(flights))
+    for (int k : corners)
+      if (r.corner == k) runs.push_back(r);
+  std::vector<ControllerSet> sets;
+  EXPECT_TRUE(parse_set_ids({set_id}, &sets, &error)) << error;
+  ControllerParameters p = sets.at(0).params;
+  set_latency_ticks(&p, 1);
+  set_latency_servo_tau(&p, Vec4<double>::Constant(0.05));
+  CornerRuns out;
+  for (const RunScore& s : fly_runs(runs, p, 2)) {
+    EXPECT_TRUE(s.ok) << set_id;
+    ++out.runs;
+    out.diverged += s.diverged ? 1 : 0;
+  }
+  return out;
+}
+
+// The protocol's corners with a stiff hub (K_beta = 2) or slow servos (lags x 2): full-factorial
+// numbers 9, 10, 12, 5, 6, 15 (protocol corners 1, 2, 4, 5, 6, 7), 8 flights each.
+const std::vector<int> kHardProtocolCorners = {9, 10, 12, 5, 6, 15};
+
+TEST(ServoInversionCorners, ThePrintedFormDivergesOnTheStiffHubSlowServoCornerAtFastGains) {
+  // Corner 12 (protocol corner 4): light, low inertia, K_beta 2, lags x 2.
+  EXPECT_GE(fly_corners("di-enmpc/tuned", {12}).diverged, 1);
+}
+
+TEST(ServoInversionCorners, TheExtensionFliesEveryHardProtocolRunAtTheSameOuterGains) {
+  const CornerRuns r = fly_corners("di-enmpc/servo-tuned", kHardProtocolCorners);
+  EXPECT_EQ(r.runs, 48);
+  EXPECT_EQ(r.diverged, 0);
+  // The same outer loop as tuned: eps_t and alpha_t of phi_d, theta_d unchanged (issue's bound:
+  // eps_t <= 1 s, alpha_t >= 0.05).
+  ControllerParameters p;
+  ASSERT_TRUE(preset_parameters("di-enmpc", "servo-tuned", &p));
+  const auto& q = p.as<DiEnmpcParameters<double>>();
+  EXPECT_LE(q.eps_t, 1.0);
+  EXPECT_GE(q.alpha_t(1), 0.05);
+  EXPECT_GE(q.alpha_t(2), 0.05);
 }
 
 }  // namespace
