@@ -112,7 +112,7 @@ TEST(SafetyRecovery, DobCsmcHoldsThroughASensorDropoutAndRecovers) {
 }
 
 TEST(SafetyRecovery, CascadedPidHoldsThroughASensorDropoutAndRecovers) {
-  // Bound: the hover test's hold yardstick (tests/control/test_cascaded_pid.cpp): 1.4 times the
+  // Bound: the hover test's hold yardstick (tests/control/test_baselines.cpp, "The cascaded PID"): 1.4 times the
   // P-only offset d / (K_v K_p) of a 0.6 m/s² drag, 0.6 m; there is no gust in this 14 s flight.
   auto c = make_pid<double>();
   const auto& p = c.parameters();
