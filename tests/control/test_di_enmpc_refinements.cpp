@@ -213,6 +213,23 @@ TEST(DiEnmpcServoInversion, RefusesALeadItCannotMeanAndNamesTheRule) {
   EXPECT_TRUE(two_models.validate().ok()) << two_models.validate().message();
 }
 
+// The servo as a time scale (method.md §5.7): the printed method told the protocol's servo lags
+// keeps 0.05 s in a loop of eps_r 0.205 s (0.24 > eps* = 0.1: a warning); the inversion keeps its
+// target, 0.01 s against 0.25 s (0.04). Values by hand from the presets' fields.
+TEST(DiEnmpcServoInversion, TheServoLagIsReportedAsATimeScaleOfTheRotationalLoop) {
+  DiEnmpcParameters<double> told = tuned_di_enmpc_parameters<double>();
+  EXPECT_TRUE(told.servo_time_scale().satisfied);  // no servo model: nothing to report
+  told.latency_ticks = 1;
+  told.latency_servo_tau = Vec4<double>::Constant(0.05);
+  const TimeScaleEntry<double> printed = told.servo_time_scale();
+  EXPECT_STREQ(printed.name, "servo_lag/eps_r");
+  EXPECT_NEAR(printed.value, 0.05 / told.eps_r, 1e-15);
+  EXPECT_FALSE(printed.satisfied);
+  const TimeScaleEntry<double> inverted = servo_tuned_di_enmpc_parameters<double>().servo_time_scale();
+  EXPECT_NEAR(inverted.value, 0.01 / 0.25, 1e-15);
+  EXPECT_TRUE(inverted.satisfied);
+}
+
 TEST(DiEnmpcServoInversion, OffInEveryPresetOfThePaperAndTheProtocols) {
   for (const DiEnmpcParameters<double>& p :
        {DiEnmpcParameters<double>::paper(), DiEnmpcParameters<double>::paper_fixed(), tuned_di_enmpc_parameters<double>(),

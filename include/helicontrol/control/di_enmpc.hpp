@@ -202,6 +202,22 @@ template <typename S> struct DiEnmpcParameters {
     return servo_inversion_tau(0) > S(0) || servo_inversion_tau(1) > S(0) || servo_inversion_tau(2) > S(0);
   }
 
+  /// The servo as a time scale of the rotational loop (method.md §5.7), reported beside (26) and
+  /// read as its entries are: "servo_lag/eps_r" ≤ eps_star, a warning and not a refusal. The lag
+  /// is the one the loop keeps: the servo inversion's target when it is on, else the slowest
+  /// rotational servo lag the latency compensation assumes (0 when it assumes none: the printed
+  /// method does not know its servos, and the entry is then satisfied by construction).
+  TimeScaleEntry<S> servo_time_scale() const {
+    TimeScaleEntry<S> e;
+    e.name = "servo_lag/eps_r";
+    const S lag = servo_inversion_on() ? servo_inversion_target
+                                       : (latency_ticks > 0 ? latency_servo_tau.template tail<3>().maxCoeff() : S(0));
+    e.value = lag / eps_r;
+    e.bound = eps_star;
+    e.satisfied = e.value <= eps_star;
+    return e;
+  }
+
   TimeScaleParams<S> time_scales() const {
     TimeScaleParams<S> ts;
     ts.eps_t = eps_t;
