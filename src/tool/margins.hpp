@@ -290,9 +290,12 @@ inline bool run_margins(const ScenarioFile& file, const MarginOptions& o, nlohma
       for (const nlohmann::json& pt : r["points"])
         if (pt["x"].get<double>() == 1.0) r["class_servos"] = pt;
     }
-    if (sweeps.contains("effectiveness")) {
-      nlohmann::json& e = sweeps["effectiveness"];
-      const nlohmann::json& pts = e["points"];
+    // The scale sweeps: the interval around the nominal point 1 that every point in it converges
+    // on, [-1, -1] when not even the nominal point does.
+    for (const char* name : {"effectiveness", "lag"}) {
+      if (!sweeps.contains(name)) continue;
+      nlohmann::json& sw = sweeps[name];
+      const nlohmann::json& pts = sw["points"];
       std::size_t one = 0;
       while (one < pts.size() && pts[one]["x"].get<double>() != 1.0) ++one;
       double lo = -1, hi = -1;
@@ -301,20 +304,7 @@ inline bool run_margins(const ScenarioFile& file, const MarginOptions& o, nlohma
         for (std::size_t i = one; i-- > 0 && all(pts[i]);) lo = pts[i]["x"].get<double>();
         for (std::size_t i = one + 1; i < pts.size() && all(pts[i]); ++i) hi = pts[i]["x"].get<double>();
       }
-      e["range"] = {lo, hi};  // -1: not even at 1
-    }
-    if (sweeps.contains("lag")) {
-      nlohmann::json& l = sweeps["lag"];
-      const nlohmann::json& pts = l["points"];
-      std::size_t one = 0;
-      while (one < pts.size() && pts[one]["x"].get<double>() != 1.0) ++one;
-      double lo = -1, hi = -1;
-      if (one < pts.size() && all(pts[one])) {
-        lo = hi = 1.0;
-        for (std::size_t i = one; i-- > 0 && all(pts[i]);) lo = pts[i]["x"].get<double>();
-        for (std::size_t i = one + 1; i < pts.size() && all(pts[i]); ++i) hi = pts[i]["x"].get<double>();
-      }
-      l["range"] = {lo, hi};  // -1: not even at the nominal lags
+      sw["range"] = {lo, hi};
     }
     sets[o.sets[c].id()] = sweeps;
   }
@@ -376,14 +366,11 @@ inline std::string margins_markdown(const nlohmann::json& record) {
               (c.contains("time_on_rate_limit_mean_s") ? fmt("%.1f s", c["time_on_rate_limit_mean_s"].get<double>()) : "-") +
               " |";
       }
-      if (s.contains("effectiveness")) {
-        const double lo = s["effectiveness"]["range"][0].get<double>(), hi = s["effectiveness"]["range"][1].get<double>();
-        md += lo < 0 ? " none |" : fmt(" %.2f to ", lo) + fmt("%.2f |", hi);
-      }
-      if (s.contains("lag")) {
-        const double lo = s["lag"]["range"][0].get<double>(), hi = s["lag"]["range"][1].get<double>();
-        md += lo < 0 ? " none |" : fmt(" %.2f to ", lo) + fmt("%.2f |", hi);
-      }
+      for (const char* name : {"effectiveness", "lag"})
+        if (s.contains(name)) {
+          const double lo = s[name]["range"][0].get<double>(), hi = s[name]["range"][1].get<double>();
+          md += lo < 0 ? " none |" : fmt(" %.2f to ", lo) + fmt("%.2f |", hi);
+        }
       md += "\n";
     }
     md += "\n";

@@ -398,13 +398,7 @@ template <typename S> class CascadedPidController final : public Controller<S> {
     Vec3<S> omega = y.body_rate;
     if (latency_.on()) {
       const auto rotational = [this](const Vec3<S>& eta, const Vec3<S>& eta_dot, const Vec4<S>& u, Vec3<S>* acc) {
-        Vec3<S> a_R;
-        Mat3<S> B_R;
-        if (affine_rotational_model(p_.model, make_rotational_state(eta, eta_dot), u(0), &a_R, &B_R) !=
-            ModelStatus::kOk)
-          return false;
-        *acc = a_R + B_R * u.template tail<3>();  // η̈ = a_R + B_R u_r (method.md §6)
-        return true;
+        return affine_rotational_acceleration(p_.model, eta, eta_dot, u, acc);
       };
       // v̇ = g e3 − (T_m/m) R(η) e3 at the predicted attitude (method.md §2.2).
       const auto translational = [this](const Vec3<S>& eta, const Vec4<S>& u, Vec3<S>* acc) {

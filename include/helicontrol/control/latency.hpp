@@ -138,6 +138,20 @@ PredictedState<S> predict_over_latency(const ModelConstants<S>& m, const Predict
   return x;
 }
 
+/// The rotational model of the predictor for the controllers built on the affine model (the
+/// baselines and the cascaded PID): eta'' = a_R + B_R u_r at (eta, eta_dot) and the entry
+/// u = [T_m, u_r] (method.md §6); false when the model refuses the state.
+template <typename S>
+bool affine_rotational_acceleration(const HelicopterParameters<S>& p, const Vec3<S>& eta, const Vec3<S>& eta_dot,
+                                    const Vec4<S>& u, Vec3<S>* acc) noexcept {
+  Vec3<S> a_R;
+  Mat3<S> B_R;
+  if (affine_rotational_model(p, make_rotational_state(eta, eta_dot), u(0), &a_R, &B_R) != ModelStatus::kOk)
+    return false;
+  *acc = a_R + B_R * u.template tail<3>();  // eta'' = a_R + B_R u_r (method.md §6)
+  return true;
+}
+
 /// What a controller keeps for its latency compensation: the delay it was told and the ring of the
 /// inputs that acted over its last ticks (entries of N values). With a servo model (per-entry
 /// first-order lags tau >= 0; 0 for an entry that acts at once) an entry is not the command u but
