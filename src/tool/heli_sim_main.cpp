@@ -48,7 +48,9 @@
 #include "tool/margins.hpp"
 #include "tool/plan_report.hpp"
 #include "tool/protocol.hpp"
+#include "tool/run.hpp"
 #include "tool/suite.hpp"
+#include "tool/suite_sets.hpp"
 
 namespace {
 
@@ -65,22 +67,6 @@ bool write_json(const fs::path& path, const nlohmann::json& j, std::string* erro
   return write_file(path, j.dump(2) + "\n", error);
 }
 
-ScenarioFile builtin_scenario(const std::string& name) {
-  ScenarioFile f;
-  if (name == "tuning") {
-    f.name = "tuning";
-    f.description = "Tuning flight: hold, step in position and heading, figure-eight, hold; another member of the "
-                    "uncertainty set, other wind and seeds than the benchmark.";
-    f.scenario = Scenario<double>::tuning();
-  } else {
-    f.name = "paper-benchmark";
-    f.description = "Table I flight: hold at (0, 0, -3.5), circle of radius 2 m at 0.4 rad/s from 42 s to 100 s "
-                    "with z_r -> -4 through a second-order low-pass, hold; perturbed plant, wind, gusts, noise.";
-    f.scenario = Scenario<double>::paper_benchmark();
-  }
-  return f;
-}
-
 bool load_or_builtin(const std::string& path, const std::string& builtin, ScenarioFile* f, std::string* error) {
   if (path.empty()) {
     *f = builtin_scenario(builtin);
@@ -92,26 +78,6 @@ bool load_or_builtin(const std::string& path, const std::string& builtin, Scenar
     return false;
   }
   return true;
-}
-
-nlohmann::json summary_json(const std::string& controller, const std::string& gains, const SeedResult& r) {
-  const FlightMetrics<double>& m = r.m;
-  return {{"controller", controller},
-          {"gains", gains},
-          {"seed", r.seed},
-          {"rmse_total", m.rmse_total},
-          {"rmse_x", m.rmse_x},
-          {"rmse_y", m.rmse_y},
-          {"rmse_z", m.rmse_z},
-          {"rmse_psi", m.rmse_psi},
-          {"rmse_total_excl", m.rmse_total_excl},
-          {"command_rate_rms", {m.command_rate_rms[0], m.command_rate_rms[1], m.command_rate_rms[2], m.command_rate_rms[3]}},
-          {"peak_tilt_rad", m.peak_tilt_rad},
-          {"time_on_limit_s", r.time_on_limit_s},
-          {"time_on_rate_limit_s", r.time_on_rate_limit_s},
-          {"diverged", m.diverged},
-          {"divergence_time_s", m.divergence_time_s},
-          {"ticks", m.ticks}};
 }
 
 /// One panel of a plot: a CSV column, its label and the column of its reference (0: none).
@@ -176,29 +142,20 @@ int cmd_scenario(const std::string& name) { return print_output(scenario_to_json
 
 int cmd_knobs(bool markdown) { return print_output(knob_table(markdown)); }
 
-/// The controller of `run` and `plan`: the scenario's section, then the command line on top.
+/// The controller of `run` and `plan`: the scenario's section, then the command line on top
+/// (tool/run.hpp).
 bool resolve_controller(const ScenarioFile& f, const std::string& scenario_path, const std::string& controller,
                         const std::string& preset, const std::string& gains_path, int latency, ControllerSpec* spec,
                         std::string* error) {
-  nlohmann::json section = f.controller.is_null() ? nlohmann::json::object() : f.controller;
-  if (!section.is_object()) {
-    *error = "scenario " + scenario_path + ": controller: expected an object";
-    return false;
-  }
-  if (!controller.empty()) section["name"] = controller;
-  if (!preset.empty()) section["preset"] = preset;
-  if (latency >= 0) section["latency_ticks"] = latency;
+  if (!f.controller.is_null() && !f.controller.is_object())
+    return resolve_run_controller(f.controller, scenario_path, {}, spec, error);  // refused, as before the gains
+  ControllerOverrides o{controller, preset, std::nullopt, latency};
   JsonFileError file_error;
-  if (!gains_path.empty() && !load_json_file(gains_path, &section["gains"], &file_error)) {
+  if (!gains_path.empty() && !load_json_file(gains_path, &o.gains.emplace(), &file_error)) {
     *error = file_error.message(gains_path);
     return false;
   }
-  JsonErrors errors;
-  if (!controller_spec_from_json(section, "controller", spec, &errors)) {
-    *error = "controller refused:\n" + errors.text();
-    return false;
-  }
-  return true;
+  return resolve_run_controller(f.controller, scenario_path, o, spec, error);
 }
 
 int cmd_plan(const std::string& scenario_path, const std::string& controller, const std::string& preset,
@@ -236,13 +193,10 @@ int cmd_run(const std::string& scenario_path, const std::string& controller, con
   for (const std::string& w : analyse_plan(f.scenario, plan_limits(spec.parameters, f.scenario)).warnings)
     std::cerr << "heli-sim: warning: " << w << "\n";
   FlightLog<double> log(f.scenario.ticks());
-  const std::vector<SeedResult> r = fly_set(f.scenario, spec.parameters, 1, &log, 0);
+  const std::vector<SeedResult> r = {fly_seed(f.scenario, f.scenario.seeds.front(), spec.parameters, log)};
   if (!r[0].ok) return fail(r[0].error);
   if (!write_file(fs::path(out) / "log.csv", [&](std::ostream& o) { log.write_csv(o); }, &error)) return fail(error);
-  nlohmann::json summary = summary_json(controller_name(spec.controller), spec.preset, r[0]);
-  summary["scenario"] = f.name;
-  summary["parameters"] = knobs_to_json(spec.parameters);
-  summary["latency_ticks"] = latency_ticks(spec.parameters);
+  const nlohmann::json summary = run_summary_json(f, spec, r[0]);
   if (!write_json(fs::path(out) / "summary.json", summary, &error)) return fail(error);
   std::printf("%s [%s] on %s, seed %llu: RMSe %.4f (x %.4f y %.4f z %.4f psi %.4f)%s; wrote %s/log.csv, summary.json\n",
               controller_name(spec.controller), spec.preset.c_str(), f.name.c_str(),
@@ -597,17 +551,7 @@ int cmd_fronts(const std::string& protocol, const std::string& out, int budget, 
 int finish_suite(const std::string& out, nlohmann::json record) {
   std::vector<std::string> flights = record["flights"].get<std::vector<std::string>>();
   std::vector<std::string> sets = record["sets"].get<std::vector<std::string>>();
-  // Compared seed by seed: the `balanced` presets (the protocol's headline), and the presets from
-  // first principles (the cascaded PID, untuned: docs/baselines.md) against them.
-  std::vector<std::string> compared;
-  for (const std::string& id : sets) {
-    const std::size_t slash = id.find('/');
-    const ControllerId k = slash == std::string::npos ? nullptr : find_controller(id.substr(0, slash));
-    const Preset* preset = k ? find_preset(k, id.substr(slash + 1)) : nullptr;
-    if ((id.size() > 9 && id.compare(id.size() - 9, 9, "/balanced") == 0) ||
-        (preset && preset->origin == "first principles"))
-      compared.push_back(id);
-  }
+  const std::vector<std::string> compared = compared_suite_sets(sets);  // tool/suite_sets.hpp
   record["summary"] = suite_summary(record["runs"], flights, sets, compared);
   std::string md = "Protocol v" + std::to_string(record["protocol"].get<int>()) + " evaluation suite (docs/protocol.md). " +
                    "Per flight and gain set: divergences of the seeds [95 % Clopper–Pearson], and over the seeds " +

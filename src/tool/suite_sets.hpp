@@ -1,0 +1,28 @@
+// Which gain sets of an evaluation suite are compared seed by seed (docs/protocol.md,
+// "Evaluation"): the `balanced` presets (the protocol's headline), and the presets from first
+// principles (the cascaded PID, untuned: docs/baselines.md) against them. Shared by `heli-sim
+// suite` and the Python module.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "tool/controller_registry.hpp"
+
+namespace helicontrol::tool {
+
+/// The ids ("CONTROLLER/PRESET") of `sets` that the suite's summary compares, in their order.
+inline std::vector<std::string> compared_suite_sets(const std::vector<std::string>& sets) {
+  std::vector<std::string> compared;
+  for (const std::string& id : sets) {
+    const std::size_t slash = id.find('/');
+    const ControllerId k = slash == std::string::npos ? nullptr : find_controller(id.substr(0, slash));
+    const Preset* preset = k ? find_preset(k, id.substr(slash + 1)) : nullptr;
+    if ((id.size() > 9 && id.compare(id.size() - 9, 9, "/balanced") == 0) ||
+        (preset && preset->origin == "first principles"))
+      compared.push_back(id);
+  }
+  return compared;
+}
+
+}  // namespace helicontrol::tool
