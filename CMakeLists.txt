@@ -36,6 +36,7 @@ if(CMAKE_SOURCE_DIR STREQUAL PROJECT_SOURCE_DIR)
   option(HELICONTROL_BUILD_BENCH "Build the performance instruments of tests/bench (label bench)" ON)
   option(HELICONTROL_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
   option(HELICONTROL_FUZZ "Build the libFuzzer harness of tests/fuzz (clang only; scripts/fuzz.sh)" OFF)
+  option(HELICONTROL_BUILD_PYTHON "Build the Python package of python/ (docs/python.md; needs pybind11-dev, python3-dev)" OFF)
 
   if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
     set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
@@ -64,6 +65,9 @@ if(CMAKE_SOURCE_DIR STREQUAL PROJECT_SOURCE_DIR)
   endif()
   if(HELICONTROL_FUZZ)
     add_subdirectory(tests/fuzz)
+  endif()
+  if(HELICONTROL_BUILD_PYTHON)  # after the tests: its own tests (tests/python) are registered there
+    add_subdirectory(python)
   endif()
 
   # The API reference (docs/Doxyfile.in): `cmake --build <dir> --target docs`, never part of the
