@@ -1,7 +1,8 @@
 // The statistics of the benchmark protocol (docs/protocol.md, "Evaluation" and "Guard"): the
 // two-sided 95 % Clopper–Pearson interval of a divergence count, the 95 % t interval of a mean of
 // paired differences, the exact two-sided sign test, and the win / tie / trade / loss rule of a
-// pair of gain sets on one flight.
+// pair of gain sets on one flight; and the guard's tests (version 3): Welch's two-sample t-test,
+// the Bonferroni level of a run of checks and the power that level leaves.
 //
 // Everything is computed, nothing is tabulated: the t quantile and the Clopper–Pearson bounds are
 // inverted by bisection from the regularized incomplete beta function I_x(a, b), which is
@@ -122,24 +123,27 @@ inline double student_t_two_sided_tail(double t, double dof) {
 
 }  // namespace statistics_detail
 
-/// The 0.975 quantile of Student's t with dof degrees of freedom: the t > 0 with
-/// P(|T| > t) = I_x(dof / 2, 1 / 2) = 0.05, x = dof / (dof + t^2), found by bisection on t to a
-/// relative 1e-14 (the tail falls monotonically in t). NaN when dof <= 0. 12.7062 for dof 1,
-/// towards 1.959964 (the normal quantile) for large dof.
-inline double student_t_quantile_975(int dof) {
-  if (dof <= 0) return statistics_detail::kNaN;
-  const double nu = dof;
+/// The t > 0 with P(|T| > t) = p for Student's t with dof (> 0, not necessarily whole) degrees of
+/// freedom: P(|T| > t) = I_x(dof / 2, 1 / 2), x = dof / (dof + t^2), inverted by bisection on t to
+/// a relative 1e-14 (the tail falls monotonically in t). NaN when dof <= 0 or p is not in (0, 1).
+inline double student_t_quantile_two_sided(double p, double dof) {
+  if (!(dof > 0) || !(p > 0 && p < 1)) return statistics_detail::kNaN;
   double lo = 0.0, hi = 2.0;
-  while (statistics_detail::student_t_two_sided_tail(hi, nu) > 0.05) {
+  while (statistics_detail::student_t_two_sided_tail(hi, dof) > p) {
     lo = hi;
     hi *= 2.0;
   }
   for (int it = 0; it < 200 && hi - lo > 1e-14 * hi; ++it) {
     const double mid = 0.5 * (lo + hi);
-    (statistics_detail::student_t_two_sided_tail(mid, nu) > 0.05 ? lo : hi) = mid;
+    (statistics_detail::student_t_two_sided_tail(mid, dof) > p ? lo : hi) = mid;
   }
   return 0.5 * (lo + hi);
 }
+
+/// The 0.975 quantile of Student's t with dof degrees of freedom (the two-sided 0.05 point of
+/// student_t_quantile_two_sided). NaN when dof <= 0. 12.7062 for dof 1, towards 1.959964 (the
+/// normal quantile) for large dof.
+inline double student_t_quantile_975(int dof) { return student_t_quantile_two_sided(0.05, dof); }
 
 /// A mean with its two-sided 95 % confidence interval [lo, hi] = mean -/+ half_width.
 struct MeanInterval {
@@ -245,6 +249,63 @@ inline double fisher_exact_p_two_sided(int k1, int n1, int k2, int n2) {
     if (t <= observed * (1 + 1e-7)) p += t;  // the relative slack keeps ties of equal tables together
   }
   return std::min(1.0, p);
+}
+
+// ---- the guard's tests (docs/protocol.md, "Guard", version 3) -----------------------------------
+
+/// Welch's two-sample t-test of the means of a and b, two-sided: t = (mean_a - mean_b) / se with
+/// se^2 = s_a^2 / n_a + s_b^2 / n_b, on the Welch-Satterthwaite degrees of freedom
+/// se^4 / ((s_a^2 / n_a)^2 / (n_a - 1) + (s_b^2 / n_b)^2 / (n_b - 1)). NaN when a side has fewer
+/// than two values; when both samples are constant, 1 if their means are equal and 0 if not.
+inline double welch_p_two_sided(const std::vector<double>& a, const std::vector<double>& b) {
+  if (a.size() < 2 || b.size() < 2) return statistics_detail::kNaN;
+  const auto moments = [](const std::vector<double>& x, double* mean, double* var_of_mean) {
+    double sum = 0.0;
+    for (double v : x) sum += v;
+    *mean = sum / static_cast<double>(x.size());
+    double squares = 0.0;
+    for (double v : x) squares += (v - *mean) * (v - *mean);
+    *var_of_mean = squares / static_cast<double>(x.size() - 1) / static_cast<double>(x.size());
+  };
+  double ma = 0, va = 0, mb = 0, vb = 0;
+  moments(a, &ma, &va);
+  moments(b, &mb, &vb);
+  const double se2 = va + vb;
+  if (!(se2 > 0)) return ma == mb ? 1.0 : 0.0;
+  const double dof = se2 * se2 / (va * va / static_cast<double>(a.size() - 1) + vb * vb / static_cast<double>(b.size() - 1));
+  return statistics_detail::student_t_two_sided_tail(std::abs(ma - mb) / std::sqrt(se2), dof);
+}
+
+/// The level of each check of a run of `checks` checks whose false alarms, together, are at most
+/// `family` (Bonferroni: family / checks).
+inline double guard_alpha(int checks, double family = 0.01) { return checks > 0 ? family / checks : family; }
+
+/// The power the guard's level leaves (docs/protocol.md, "Guard"): the shift of a mean, in units
+/// of the per-seed standard deviation (the same on both sides), that Welch's test at level alpha
+/// detects with probability `power` from n1 and n2 seeds, to the normal approximation of the
+/// noncentral t: delta = (t(1 - alpha / 2, n1 + n2 - 2) + z(power)) sqrt(1 / n1 + 1 / n2), z the
+/// standard normal quantile (by bisection on erfc).
+inline double guard_detectable_shift(int n1, int n2, double alpha, double power = 0.9) {
+  if (n1 < 2 || n2 < 2 || !(power > 0.5 && power < 1)) return statistics_detail::kNaN;
+  double lo = 0.0, hi = 10.0;  // z with P(Z > z) = 1 - power
+  for (int it = 0; it < 200; ++it) {
+    const double mid = 0.5 * (lo + hi);
+    (0.5 * std::erfc(mid / std::sqrt(2.0)) > 1.0 - power ? lo : hi) = mid;
+  }
+  const double z = 0.5 * (lo + hi);
+  return (student_t_quantile_two_sided(alpha, n1 + n2 - 2) + z) * std::sqrt(1.0 / n1 + 1.0 / n2);
+}
+
+/// The fresh counts (of n2) nearest to a recorded k1 of n1 that the Fisher test at level alpha
+/// rejects: below (-1 when none does) and above (n2 + 1 when none does).
+inline std::pair<int, int> fisher_failing_counts(int k1, int n1, int n2, double alpha) {
+  int below = -1, above = n2 + 1;
+  for (int j = 0; j <= n2; ++j)
+    if (fisher_exact_p_two_sided(k1, n1, j, n2) < alpha) {
+      if (j * n1 < k1 * n2) below = j;  // j / n2 below k1 / n1: the last such j
+      if (j * n1 > k1 * n2 && above > n2) above = j;
+    }
+  return {below, above};
 }
 
 enum class PairOutcome { kWin, kTie, kTrade, kLoss };

@@ -2,15 +2,16 @@
 // against the record docs/results/table1.json (the protocol's Table I flight e01: the built-in
 // benchmark on seeds 1-20, every preset of every controller), which docs/results.md presents.
 //
-// Statements that do not hinge on one noise sequence, checked on 20 fresh seeds (90001-90020):
-//  - every recorded paired RMSe difference whose 95 % interval excludes 0 keeps its sign;
-//  - every divergence count agrees with the recorded one (two-sided Fisher exact test, p >= 0.001;
-//    protocol version 2, docs/protocol.md "Guard").
+// Statements that do not hinge on one noise sequence, checked on 20 fresh seeds (90001-90020) by
+// protocol version 3's rule (docs/protocol.md, "Guard"; tool/guard.hpp): every row's divergence
+// count, mean RMSe and mean effort, and every recorded paired statement, recorded seeds against
+// fresh seeds as two samples, each check at alpha = 0.01 / N (at most 1 % false alarms per run).
 // And the record itself: seeds 1-5 of every row are flown again and reproduce the recorded
 // per-seed RMSe within kRelativeTolerance, and a row recorded as diverging there still diverges.
 // If a change moves these on purpose, regenerate the record with scripts/make_results.sh and say
 // why in docs/results.md; never edit the record by hand.
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <map>
 #include <string>
@@ -18,6 +19,7 @@
 #include <gtest/gtest.h>
 
 #include "tool/benchmark.hpp"
+#include "tool/guard.hpp"
 
 namespace {
 
@@ -67,38 +69,38 @@ TEST(Table1Benchmark, TheRecordedScenarioIsTheBuiltInOneOnSeedsOneToTwenty) {
   EXPECT_EQ(recorded()["rows"].size(), benchmark_sets().size());  // a copy of the size: no dangling
 }
 
-TEST(Table1Benchmark, RecordedSignsHoldOnFreshSeeds) {
-  const auto now = by_id(fresh().json["rows"]);
-  int checked = 0;
-  const nlohmann::json rec = recorded();  // kept: a range over a temporary's member would dangle
-  for (const nlohmann::json& c : rec["comparisons"]) {
-    const int sign = c["paired"]["rmse_diff"]["sign"].get<int>();
-    if (sign == 0) continue;
-    const std::string a = c["ours"].get<std::string>(), b = c["baseline"].get<std::string>();
-    std::vector<PairedSeed> seeds;
-    const nlohmann::json &ra = now.at(a)["per_seed"], &rb = now.at(b)["per_seed"];
-    for (std::size_t i = 0; i < ra.size(); ++i)
-      seeds.push_back({ra[i]["diverged"].get<bool>(), rb[i]["diverged"].get<bool>(), ra[i]["rmse_total"].get<double>(),
-                       rb[i]["rmse_total"].get<double>(), ra[i]["effort"].get<double>(), rb[i]["effort"].get<double>()});
-    const PairComparison p = compare_pair(seeds);
-    ASSERT_GE(p.rmse_diff.n, 2) << a << " vs " << b << ": fewer than two fresh seeds fly both";
-    EXPECT_EQ(p.rmse_diff.mean > 0 ? 1 : -1, sign)
-        << a << " vs " << b << ": recorded " << c["paired"]["rmse_diff"].dump() << ", fresh mean " << p.rmse_diff.mean;
-    ++checked;
-  }
-  EXPECT_GT(checked, 0);
+std::vector<GuardSeed> seeds_of(const nlohmann::json& row) {
+  std::vector<GuardSeed> v;
+  for (const nlohmann::json& s : row["per_seed"])
+    v.push_back({s["diverged"].get<bool>(), s["rmse_total"].get<double>(), s["effort"].get<double>()});
+  return v;
 }
 
-// Protocol version 2's rule (docs/protocol.md, "Guard"): the fresh count agrees with the recorded
-// one by the two-sided Fisher exact test, p >= 0.001 per count (26 counts: under 0.03 false
-// alarms expected per run).
-TEST(Table1Benchmark, DivergenceCountsAgreeWithTheRecord) {
+// Protocol version 3's rule (docs/protocol.md, "Guard"; tool/guard.hpp): every row's divergence
+// count, mean RMSe and mean effort, and every recorded statement (a paired RMSe or effort
+// difference whose interval excludes 0), recorded seeds against fresh ones, at alpha = 0.01 / N.
+TEST(Table1Benchmark, TheRecordHoldsOnFreshSeedsByTheGuardsRule) {
   const auto now = by_id(fresh().json["rows"]);
-  for (const auto& [id, r] : by_id(recorded()["rows"])) {
-    const double p = fisher_exact_p_two_sided(r["diverged_runs"].get<int>(), r["seeds"].get<int>(),
-                                              now.at(id)["diverged_runs"].get<int>(), now.at(id)["seeds"].get<int>());
-    EXPECT_GE(p, 0.001) << id << ": recorded " << r["diverged_runs"] << ", fresh " << now.at(id)["diverged_runs"];
+  const nlohmann::json rec = recorded();  // kept: a range over a temporary's member would dangle
+  Guard guard;
+  for (const auto& [id, r] : by_id(rec["rows"])) {
+    ASSERT_TRUE(now.count(id)) << id << " is recorded but not flown";
+    guard.add_set(id, seeds_of(r), seeds_of(now.at(id)));
   }
+  int statements = 0;
+  const auto recorded_rows = by_id(rec["rows"]);
+  for (const nlohmann::json& c : rec["comparisons"]) {
+    const std::string a = c["ours"].get<std::string>(), b = c["baseline"].get<std::string>();
+    for (const bool effort : {false, true}) {
+      if (c["paired"][effort ? "effort_diff" : "rmse_diff"]["sign"].get<int>() == 0) continue;
+      guard.add_statement(a + " - " + b, seeds_of(recorded_rows.at(a)), seeds_of(recorded_rows.at(b)), seeds_of(now.at(a)),
+                          seeds_of(now.at(b)), effort);
+      ++statements;
+    }
+  }
+  std::printf("%s", guard.report().c_str());
+  EXPECT_GT(statements, 0);
+  for (const GuardCheck& f : guard.failures()) ADD_FAILURE() << f.what << ": p = " << f.p << " < alpha " << guard.alpha();
 }
 
 TEST(Table1Benchmark, TheRecordIsReproducedOnItsFirstFiveSeeds) {

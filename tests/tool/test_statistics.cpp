@@ -3,11 +3,13 @@
 // and exact binomial sums.
 #include <climits>
 #include <cmath>
+#include <random>
 #include <utility>
 #include <vector>
 
 #include <gtest/gtest.h>
 
+#include "tool/guard.hpp"
 #include "tool/statistics.hpp"
 
 namespace {
@@ -336,6 +338,117 @@ TEST(StatisticsFisherExact, MatchesHandSums) {
   EXPECT_DOUBLE_EQ(fisher_exact_p_two_sided(0, 20, 0, 20), 1.0);
   EXPECT_DOUBLE_EQ(fisher_exact_p_two_sided(20, 20, 20, 20), 1.0);
   EXPECT_TRUE(std::isnan(fisher_exact_p_two_sided(21, 20, 0, 20)));
+}
+
+// ---- the guard's tests (protocol version 3) ----------------------------------------------------
+
+TEST(StatisticsWelch, EqualSamplesOfTwoIsTheClosedFormOfTwoDegreesOfFreedom) {
+  // a = {0, 2}, b = {3, 5}: s^2 = 2 on both sides, s^2 / n = 1, se = sqrt(2), t = 3 / sqrt(2),
+  // Welch-Satterthwaite dof = (1 + 1)^2 / (1 + 1) = 2; for 2 dof P(|T| > t) = 1 - t / sqrt(2 + t^2).
+  const double t = 3.0 / std::sqrt(2.0);
+  EXPECT_NEAR(welch_p_two_sided({0, 2}, {3, 5}), 1.0 - t / std::sqrt(2.0 + t * t), 1e-12);
+  EXPECT_NEAR(welch_p_two_sided({3, 5}, {0, 2}), 1.0 - t / std::sqrt(2.0 + t * t), 1e-12);  // symmetric
+  EXPECT_DOUBLE_EQ(welch_p_two_sided({1, 1, 1}, {1, 1}), 1.0);  // constant and equal
+  EXPECT_DOUBLE_EQ(welch_p_two_sided({1, 1, 1}, {2, 2}), 0.0);  // constant and different
+  EXPECT_TRUE(std::isnan(welch_p_two_sided({1}, {1, 2})));
+}
+
+TEST(StatisticsWelch, GeneralQuantileInvertsTheTailAndKeepsTheTables) {
+  // The 0.975 quantiles of the tables above, now through the general inverse; and the Cauchy closed
+  // form (1 dof) at another level: P(|T| > t) = 1 - 2 atan(t) / pi, so t = tan(pi (1 - p) / 2).
+  EXPECT_NEAR(student_t_quantile_two_sided(0.05, 19), 2.09302405, 1e-6 * 2.09302405);
+  EXPECT_NEAR(student_t_quantile_two_sided(0.001, 1), std::tan(M_PI * (1 - 0.001) / 2), 1e-9 * 636.6);
+  EXPECT_TRUE(std::isnan(student_t_quantile_two_sided(0.0, 5)));
+  EXPECT_TRUE(std::isnan(student_t_quantile_two_sided(0.05, 0)));
+}
+
+// The level and the power, checked by simulation: seeded normal samples of 20 a side. At alpha =
+// 0.05 and no shift, Welch's test rejects about 5 % of the pairs; at the shift that
+// guard_detectable_shift says is caught with probability 0.9, about 90 %. 4000 pairs give a binomial
+// standard error of 0.0034 at 0.05 and 0.0047 at 0.9; the bounds allow that four times over plus
+// 0.02 for the normal approximation of the noncentral t in the power.
+TEST(StatisticsWelch, LevelAndPowerHoldBySimulation) {
+  std::mt19937_64 rng(20261222);
+  std::normal_distribution<double> normal(0.0, 1.0);
+  const auto sample = [&](double mean) {
+    std::vector<double> x(20);
+    for (double& v : x) v = mean + normal(rng);
+    return x;
+  };
+  const double shift = guard_detectable_shift(20, 20, 0.05);
+  EXPECT_GT(shift, 0.9);  // (2.02 + 1.28) sqrt(0.1) = 1.04 by hand
+  EXPECT_LT(shift, 1.1);
+  int false_alarms = 0, detections = 0;
+  const int pairs = 4000;
+  for (int i = 0; i < pairs; ++i) {
+    false_alarms += welch_p_two_sided(sample(0.0), sample(0.0)) < 0.05 ? 1 : 0;
+    detections += welch_p_two_sided(sample(0.0), sample(shift)) < 0.05 ? 1 : 0;
+  }
+  EXPECT_NEAR(false_alarms / double(pairs), 0.05, 4 * 0.0034);
+  EXPECT_NEAR(detections / double(pairs), 0.9, 4 * 0.0047 + 0.02);
+}
+
+TEST(StatisticsGuard, BonferroniLevelAndFailingCounts) {
+  EXPECT_DOUBLE_EQ(guard_alpha(100), 1e-4);
+  // Recorded 0 of 20 at alpha 1e-4: p(0 vs 11) = 2 C(20, 11) / C(40, 11) = 1.45e-4 passes,
+  // p(0 vs 12) = 2 C(20, 12) / C(40, 12) = 4.5e-5 fails (hand sums as in MatchesHandSums).
+  EXPECT_NEAR(fisher_exact_p_two_sided(0, 20, 12, 20), 2.0 * 125970.0 / 5586853480.0, 1e-15);
+  const auto [below, above] = fisher_failing_counts(0, 20, 20, 1e-4);
+  EXPECT_EQ(below, -1);
+  EXPECT_EQ(above, 12);
+  // Recorded 10 of 20: even 0 or 20 fresh gives p = 2 C(20, 10) / C(40, 10) = 4.4e-4, so at 1e-4
+  // no count fails; at 0.01 the failing counts lie symmetrically about 10.
+  const auto [none_below, none_above] = fisher_failing_counts(10, 20, 20, 1e-4);
+  EXPECT_EQ(none_below, -1);
+  EXPECT_EQ(none_above, 21);
+  const auto [b10, a10] = fisher_failing_counts(10, 20, 20, 0.01);
+  EXPECT_GE(b10, 0);
+  EXPECT_LE(a10, 20);
+  EXPECT_EQ(b10, 20 - a10);
+}
+
+// The guard fails on what it is for, and not on a new draw of the same thing.
+TEST(StatisticsGuard, CatchesAShiftADivergenceRiseAndAReversedStatementButNotANewDraw) {
+  std::mt19937_64 rng(7);
+  std::normal_distribution<double> normal(0.0, 1.0);
+  const auto seeds = [&](double rmse, double effort, int diverged) {
+    std::vector<GuardSeed> v(20);
+    for (int i = 0; i < 20; ++i) v[i] = {i < diverged, rmse + 0.01 * normal(rng), effort + 0.05 * normal(rng)};
+    return v;
+  };
+  {
+    Guard g;  // the same distributions: nothing fails
+    const auto a = seeds(0.30, 1.0, 0), b = seeds(0.40, 1.0, 0);
+    g.add_set("a", a, seeds(0.30, 1.0, 0));
+    g.add_set("b", b, seeds(0.40, 1.0, 1));
+    g.add_statement("a - b", a, b, seeds(0.30, 1.0, 0), seeds(0.40, 1.0, 0), false);
+    EXPECT_EQ(g.made(), 7);
+    EXPECT_TRUE(g.failures().empty()) << g.report();
+  }
+  {
+    Guard g;  // a's RMSe moved by 5 standard deviations (0.05 m): its mean fails
+    g.add_set("a", seeds(0.30, 1.0, 0), seeds(0.35, 1.0, 0));
+    ASSERT_EQ(g.failures().size(), 1u) << g.report();
+    EXPECT_EQ(g.failures()[0].what, "a: mean RMSe");
+  }
+  {
+    Guard g;  // 0 of 20 recorded, 15 of 20 fresh
+    g.add_set("a", seeds(0.30, 1.0, 0), seeds(0.30, 1.0, 15));
+    ASSERT_EQ(g.failures().size(), 1u) << g.report();
+    EXPECT_NE(g.failures()[0].what.find("divergences"), std::string::npos);
+  }
+  {
+    Guard g;  // a - b was -0.1, is now +0.1: the statement fails (and both means)
+    const auto a = seeds(0.30, 1.0, 0), b = seeds(0.40, 1.0, 0);
+    g.add_statement("a - b", a, b, seeds(0.40, 1.0, 0), seeds(0.30, 1.0, 0), false);
+    ASSERT_EQ(g.failures().size(), 1u) << g.report();
+  }
+  {
+    Guard g;  // fewer than two flown seeds: the means are skipped, the count is checked
+    g.add_set("a", seeds(0.30, 1.0, 19), seeds(0.30, 1.0, 20));
+    EXPECT_EQ(g.made(), 1);
+    EXPECT_EQ(g.skipped(), 2);
+  }
 }
 
 }  // namespace
