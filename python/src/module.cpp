@@ -147,7 +147,11 @@ PyScenario load_scenario(const std::string& path) {
     if (e.unreadable && !std::filesystem::exists(path, ec)) throw MissingFile(e.message(path));
     throw py::value_error(e.message(path));
   }
-  return scenario_from(j, std::filesystem::path(path).parent_path().string(), path);
+  // The folder absolute, so that a copy of the scenario (a pickle on a worker) reads its track
+  // from the same place whatever its working directory.
+  std::error_code ec;
+  const std::filesystem::path folder = std::filesystem::absolute(std::filesystem::path(path), ec).parent_path();
+  return scenario_from(j, ec ? std::filesystem::path(path).parent_path().string() : folder.string(), path);
 }
 
 PyScenario builtin(const std::string& name) {
@@ -602,13 +606,17 @@ std::vector<ScenarioFile> protocol_flights(const std::string& folder) {
 
 std::vector<PyRun> training(const std::string& folder) {
   std::vector<PyRun> out;
-  for (const TrainingRun& r : training_runs(protocol_flights(folder))) out.push_back({r, folder});
+  std::error_code ec;
+  const std::string absolute = std::filesystem::absolute(folder, ec).string();
+  for (const TrainingRun& r : training_runs(protocol_flights(folder))) out.push_back({r, ec ? folder : absolute});
   return out;
 }
 
 std::vector<PyScenario> evaluation(const std::string& folder) {
   std::vector<PyScenario> out;
-  for (const ScenarioFile& f : protocol_flights(folder)) out.push_back({f, folder});
+  std::error_code ec;
+  const std::string absolute = std::filesystem::absolute(folder, ec).string();
+  for (const ScenarioFile& f : protocol_flights(folder)) out.push_back({f, ec ? folder : absolute});
   return out;
 }
 
