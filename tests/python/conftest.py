@@ -8,6 +8,18 @@ import subprocess
 
 import pytest
 
+try:  # no example database in the source tree: the property test is derandomized (seeded)
+    from hypothesis import settings as _settings
+
+    from hypothesis.configuration import set_hypothesis_home_dir
+
+    _settings.register_profile("helicontrol", database=None, derandomize=True)
+    _settings.load_profile("helicontrol")
+    set_hypothesis_home_dir(os.path.join(os.getcwd(), ".hypothesis"))  # the build folder ctest runs in
+except ImportError:
+    pass
+
+
 SOURCE = os.environ.get("HELICONTROL_SOURCE_DIR", os.path.dirname(os.path.dirname(os.path.dirname(__file__))))
 os.chdir(SOURCE)
 
