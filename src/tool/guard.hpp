@@ -95,10 +95,15 @@ class Guard {
       if (dup) continue;
       seen.push_back(c);
       const auto [below, above] = fisher_failing_counts(c.k, c.n1, c.n2, alpha());
-      std::snprintf(line, sizeof line, "guard: recorded %d of %d divergences fails at a fresh count %s%s%s of %d\n", c.k, c.n1,
-                    below >= 0 ? ("<= " + std::to_string(below)).c_str() : "",
-                    below >= 0 && above <= c.n2 ? " or " : "",
-                    above <= c.n2 ? (">= " + std::to_string(above)).c_str() : (below < 0 ? "never" : ""), c.n2);
+      std::string at;
+      if (below >= 0) at = "<= " + std::to_string(below);
+      if (above <= c.n2) at += (at.empty() ? ">= " : " or >= ") + std::to_string(above);
+      if (at.empty()) {
+        std::snprintf(line, sizeof line, "guard: recorded %d of %d divergences: no fresh count of %d fails\n", c.k, c.n1, c.n2);
+      } else {
+        std::snprintf(line, sizeof line, "guard: recorded %d of %d divergences fails at a fresh count %s of %d\n", c.k, c.n1,
+                      at.c_str(), c.n2);
+      }
       r += line;
     }
     return r;

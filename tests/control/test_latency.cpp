@@ -1,6 +1,7 @@
 // Latency compensation (control/latency.hpp, docs/latency.md): the command ring, the predictor
 // against a closed form, the compensated controllers against the undelayed flight, refused values.
 #include <cmath>
+#include <cstdio>
 #include <string>
 #include <vector>
 
@@ -143,13 +144,14 @@ template <typename C> struct Recorder : Controller<double> {
 };
 
 /// The Table I flight on the nominal plant with ideal sensors delayed by d ticks, no wind, no
-/// actuator lag and no drag, so the controller's model is the plant up to its own approximations.
-Scenario<double> nominal_delayed(int d) {
+/// drag and first-order actuator lags `lag` (none by default), so the controller's model is the
+/// plant up to its own approximations (and, with a lag, up to the servos it is told).
+Scenario<double> nominal_delayed(int d, double lag = 0) {
   Scenario<double> s = Scenario<double>::paper_benchmark();
   s.duration_s = 50;  // the hold, the 2 m step at 42 s and 8 s of the circle
   s.perturbation = PlantPerturbation<double>{1, 1, 0, 0};
   s.drag_rate = 0;
-  s.actuator_tau.setZero();
+  s.actuator_tau.setConstant(lag);
   s.wind = WindParameters<double>::calm();
   s.sensors = SensorParameters<double>::ideal();
   for (SensorChannelParameters<double>* c : {&s.sensors.position, &s.sensors.velocity, &s.sensors.euler, &s.sensors.body_rate})
@@ -162,13 +164,13 @@ struct PredictionErrors {
   bool diverged = true;
 };
 
-template <typename C, typename P> PredictionErrors fly_recorded(const P& params, int d) {
+template <typename C, typename P> PredictionErrors fly_recorded(const P& params, int d, double lag = 0) {
   auto c = C::create(params).value_or_throw();
   std::vector<PredictedState<double>> seen;
   Recorder<C> rec;
   rec.c = &c;
   rec.seen = &seen;
-  const Scenario<double> s = nominal_delayed(d);
+  const Scenario<double> s = nominal_delayed(d, lag);
   FlightLog<double> log(s.ticks());
   const auto run = fly_scenario(s, 11, rec, &log);
   PredictionErrors e;
@@ -206,6 +208,42 @@ template <typename C, typename P> void expect_prediction_tracks_the_plant(P para
     EXPECT_LE(e.euler, undelayed.euler + 2 * d * T * undelayed.euler_rate + 0.1 * raw.euler) << d;
     EXPECT_GT(raw.position, 1e-3) << d;  // the 2 m step moves the aircraft: the lag is not vacuous
   }
+}
+
+// The servo-aware path (docs/latency.md, "Servo model") in closed loop: on a plant whose servos
+// lag by 0.05 s, a controller told the delay and the lags predicts the plant's state now as well as
+// the bound above allows (90 % of the lag removed), and better than the same controller told the
+// delay without the lags, whose prediction feeds each command in at once: its attitude and rate
+// errors are the larger ones.
+template <typename C, typename P> void expect_servo_aware_prediction_tracks_the_plant(P params) {
+  const double lag = 0.05, T = 0.004;
+  params.latency_ticks = 0;
+  params.latency_servo_tau.setZero();
+  const PredictionErrors undelayed = fly_recorded<C>(params, 0, lag);
+  ASSERT_FALSE(undelayed.diverged);
+  for (int d = 1; d <= 3; ++d) {
+    params.latency_ticks = 0;
+    params.latency_servo_tau.setZero();
+    const PredictionErrors raw = fly_recorded<C>(params, d, lag);
+    params.latency_ticks = d;
+    const PredictionErrors unaware = fly_recorded<C>(params, d, lag);
+    params.latency_servo_tau.setConstant(lag);
+    const PredictionErrors e = fly_recorded<C>(params, d, lag);
+    EXPECT_FALSE(e.diverged) << d;
+    EXPECT_LE(e.position, undelayed.position + 2 * d * T * undelayed.velocity + 0.1 * raw.position) << d;
+    EXPECT_LE(e.euler, undelayed.euler + 2 * d * T * undelayed.euler_rate + 0.1 * raw.euler) << d;
+    EXPECT_LT(e.euler, unaware.euler) << d;
+    EXPECT_LT(e.euler_rate, unaware.euler_rate) << d;
+    std::printf("d %d: attitude error %.3g (servo-aware), %.3g (told no servo), %.3g (uncompensated); rate %.3g, %.3g, %.3g\n",
+                d, e.euler, unaware.euler, raw.euler, e.euler_rate, unaware.euler_rate, raw.euler_rate);
+  }
+}
+
+TEST(LatencyCompensation, ServoAwareDiEnmpcSeesThePlantStateNow) {
+  expect_servo_aware_prediction_tracks_the_plant<DiEnmpcController<double>>(tuned_di_enmpc_parameters<double>());
+}
+TEST(LatencyCompensation, ServoAwareEnmpcDobSeesThePlantStateNow) {
+  expect_servo_aware_prediction_tracks_the_plant<EnmpcDobController<double>>(tuned_enmpc_parameters<double>());
 }
 
 TEST(LatencyCompensation, DiEnmpcSeesThePlantStateNow) {

@@ -3,6 +3,10 @@
 // the controllers are told follows the compensation mode, a thrust-limited plant is never counted
 // as converged, and every preset that flies the Table I flight also flies it 1, 2 and 3 ticks late
 // once it is told the delay.
+#include <fstream>
+#include <set>
+#include <string>
+
 #include <gtest/gtest.h>
 
 #include "helicontrol/control/di_enmpc.hpp"
@@ -27,7 +31,16 @@ const std::vector<MarginPoint> points_of(const std::string& sweep, const Scenari
 TEST(MarginGrid, TheLagSweepScalesTheLagsAndKeepsTheToldServoModel) {
   const Scenario<double> base = Scenario<double>::paper_benchmark();
   const std::vector<MarginPoint> l = points_of("lag", base);
-  ASSERT_EQ(l.size(), margin_lag_scales().size());
+  // docs/robustness.md, "The sweeps": every lag scaled by lambda from 0.25 to 4, through 1.
+  ASSERT_GE(l.size(), 3u);
+  EXPECT_EQ(l.front().x, 0.25);
+  EXPECT_EQ(l.back().x, 4.0);
+  bool nominal = false;
+  for (std::size_t i = 0; i < l.size(); ++i) {
+    nominal = nominal || l[i].x == 1.0;
+    if (i > 0) EXPECT_GT(l[i].x, l[i - 1].x);
+  }
+  EXPECT_TRUE(nominal);
   std::string error;
   std::vector<ControllerSet> sets;
   ASSERT_TRUE(parse_set_ids({"enmpc/paper"}, &sets, &error)) << error;
@@ -47,12 +60,15 @@ TEST(MarginGrid, DelaysSplitSensorsFirstAndQuartersAreTheComputationDelay) {
   const Scenario<double> base = Scenario<double>::paper_benchmark();
   const std::vector<MarginPoint> d = points_of("delay", base);
   ASSERT_EQ(d.size(), 33u);  // 0 to 8 ticks in quarters
+  // docs/robustness.md, "The sweeps": whole ticks go to the sensors and the command in turn, the
+  // sensors first, written out for 0 to 8 ticks: (sensor ticks, command ticks).
+  const int split[9][2] = {{0, 0}, {1, 0}, {1, 1}, {2, 1}, {2, 2}, {3, 2}, {3, 3}, {4, 3}, {4, 4}};
   for (std::size_t q = 0; q < d.size(); ++q) {
     const MarginPoint& p = d[q];
     const int ticks = static_cast<int>(q / 4);
     EXPECT_DOUBLE_EQ(p.x, q / 4.0);
-    EXPECT_EQ(p.sensor_ticks + p.command_ticks, ticks);
-    EXPECT_EQ(p.sensor_ticks, (ticks + 1) / 2);  // 3 ticks: 2 sensor + 1 command
+    EXPECT_EQ(p.sensor_ticks, split[ticks][0]) << ticks;
+    EXPECT_EQ(p.command_ticks, split[ticks][1]) << ticks;
     EXPECT_EQ(p.scenario.sensors.position.delay_ticks, p.sensor_ticks);
     EXPECT_EQ(p.scenario.sensors.body_rate.delay_ticks, p.sensor_ticks);
     EXPECT_EQ(p.scenario.command_delay_ticks, p.command_ticks);
@@ -137,19 +153,31 @@ TEST(Margins, AThrustLimitedPlantIsNeverCountedAsConverged) {
 // docs/latency.md's promise: with every sensor channel d ticks late and the controller told d
 // (and its servo lags), every preset that flies the Table I flight without delay flies it with
 // d = 1, 2, 3. Seeds 11-13, not the benchmark's (scripts/margins.sh flies its whole delay grid on
-// seeds 1-5). "Flies" is the Table I rule: the run does not diverge. Of the protocol's presets
-// only `balanced` is flown here, to keep the default run short; the margins record has them all.
+// seeds 1-5). "Flies" is the Table I rule: the run does not diverge. The presets that fly are
+// those of the Table I record (docs/results/table1.json) with no divergence in its 20 seeds; each
+// of them must fly seeds 11-13 undelayed too (a preset that stopped flying fails here, it is not
+// skipped). Of the protocol's presets only `balanced` is flown, to keep the default run short; the
+// margins record has them all.
 TEST(LatencyCompensation, EveryPresetThatFliesTableIFliesOneToThreeTicksLateWhenTold) {
   Scenario<double> base = Scenario<double>::paper_benchmark();
   base.seeds = {11, 12, 13};
-  int flying = 0;
+  std::ifstream in(std::string(HELICONTROL_SOURCE_DIR) + "/docs/results/table1.json");
+  ASSERT_TRUE(in.good());
+  const nlohmann::json record = nlohmann::json::parse(in);
+  std::set<std::string> recorded_flying;
+  for (const nlohmann::json& r : record["rows"])
+    if (r["diverged_runs"].get<int>() == 0)
+      recorded_flying.insert(r["controller"].get<std::string>() + "/" + r["gains"].get<std::string>());
+  int flying = 0, expected = 0;
   for (const ControllerSet& set : margin_default_sets()) {
-    if (set.preset.rfind("front-", 0) == 0) continue;
+    if (set.preset.rfind("front-", 0) == 0 || !recorded_flying.count(set.id())) continue;
+    ++expected;
     bool flies = true;
     for (const SeedResult& r : fly_set(base, set.params, 2)) {
       ASSERT_TRUE(r.ok) << r.error;
       flies = flies && !r.m.diverged;
     }
+    EXPECT_TRUE(flies) << set.id() << " flies all 20 seeds of the Table I record but not seeds 11-13";
     if (!flies) continue;
     ++flying;
     for (int d = 1; d <= 3; ++d) {
@@ -162,7 +190,8 @@ TEST(LatencyCompensation, EveryPresetThatFliesTableIFliesOneToThreeTicksLateWhen
       for (const SeedResult& r : fly_set(s, p, 2)) EXPECT_FALSE(r.m.diverged) << set.id() << " d " << d << " seed " << r.seed;
     }
   }
-  EXPECT_GE(flying, 8);  // docs/results.md: only DI-ENMPC paper and DOB-CSMC tuned diverge in Table I
+  EXPECT_EQ(flying, expected);
+  EXPECT_GE(expected, 1);
 }
 
 }  // namespace

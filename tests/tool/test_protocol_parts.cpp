@@ -16,6 +16,7 @@
 #include "helicontrol/control/di_enmpc.hpp"
 #include "tool/corners.hpp"
 #include "tool/protocol.hpp"
+#include "tool/suite.hpp"
 
 namespace {
 
@@ -116,14 +117,153 @@ TEST(ProtocolObjective, WorstCornerMeansAndPenaltiesByHand) {
   s[1].rmse = 0.4, s[1].effort = 0.5, s[1].peak_tilt_rad = 0.8;  // 0.1 rad over the bound: + 1.0
   s[2].rmse = 0.3, s[2].effort = 2.0, s[2].time_on_limit_fraction = 0.15;  // 0.05 over: + 0.5
   s[3].diverged = true, s[3].completed = 0.25, s[3].rmse = 9, s[3].effort = 9;  // + 10 + 7.5, left out
+  s[3].peak_tilt_rad = 1.45, s[3].time_on_limit_fraction = 0.5;  // a diverged run: no tilt or limit penalty
   const ObjectiveParts o = protocol_objective(runs, s, 0.1);
   EXPECT_NEAR(o.tracking, (0.4 + 0.3) / 2, 1e-12);
   EXPECT_NEAR(o.effort, (1.0 + 2.0) / 2, 1e-12);
   EXPECT_NEAR(o.penalty, 1.0 + 0.5 + 17.5, 1e-12);
   EXPECT_NEAR(o.J, 0.35 + 0.1 * 1.5 + 19.0, 1e-12);
   EXPECT_EQ(o.diverged, 1);
+  // A flight whose corners all diverge: T_f = E_f = 0 there, its penalties stand for it.
+  s[2].diverged = true, s[2].completed = 0.5;  // + 10 + 5
+  const ObjectiveParts all = protocol_objective(runs, s, 0.1);
+  EXPECT_NEAR(all.tracking, (0.4 + 0.0) / 2, 1e-12);
+  EXPECT_NEAR(all.effort, (1.0 + 0.0) / 2, 1e-12);
+  EXPECT_NEAR(all.penalty, 1.0 + 15.0 + 17.5, 1e-12);
+  EXPECT_EQ(all.diverged, 2);
   s[0].ok = false;  // a refused gain set
   EXPECT_EQ(protocol_objective(runs, s, 0.1).J, 1000.0);
+}
+
+// fly_runs scores each run online; the same run flown with its rows stored and scored from them
+// (compute_metrics, the offline path) gives the same RMSe and effort, and the completed fraction
+// and the time on a limit counted from the stored rows by hand. One run that flies and one that
+// diverges (DI-ENMPC `tuned` on the stiff-hub, slow-servo corner 4 of tr1, as ServoInversionCorners
+// below finds), each told the protocol's latency.
+TEST(ProtocolRuns, FlyRunsScoresEachRunAsItsStoredRowsDo) {
+  std::vector<ScenarioFile> flights;
+  std::string error;
+  ASSERT_TRUE(load_protocol_flights(kProtocol + "/training", &flights, &error)) << error;
+  const std::vector<TrainingRun> all = training_runs(flights);
+  ControllerParameters p;
+  ASSERT_TRUE(preset_parameters(find_controller("di-enmpc"), "tuned", &p));
+  set_latency_ticks(&p, 1);
+  set_latency_servo_tau(&p, Vec4<double>::Constant(0.05));
+  bool saw_divergence = false, saw_flight = false;
+  for (const TrainingRun& run : all) {
+    if (run.flight > 2 || (run.corner != 0 && run.corner != 4)) continue;
+    const RunScore score = fly_runs({run}, p, 1)[0];
+    ASSERT_TRUE(score.ok);
+    ConfigError e;
+    std::unique_ptr<Controller<double>> c = make_controller(p, &e);
+    ASSERT_TRUE(c) << e.message();
+    FlightLog<double> log(run.scenario.ticks());
+    const auto flown = fly_scenario(run.scenario, run.scenario.seeds.front(), *c, &log);
+    ASSERT_TRUE(flown.ok());
+    const FlightMetrics<double> m =
+        compute_metrics(log.rows(), flown->run, run.scenario.control_period, run.scenario.window);
+    EXPECT_EQ(score.diverged, flown->run.diverged);
+    EXPECT_EQ(score.rmse, m.rmse_total);
+    EXPECT_EQ(score.effort, protocol_effort(m));
+    EXPECT_DOUBLE_EQ(score.completed, static_cast<double>(log.rows().size()) / static_cast<double>(run.scenario.ticks()));
+    const InputBox4 box = input_box(p);
+    int on = 0;
+    for (const LogRow<double>& r : log.rows()) {
+      bool any = false;
+      for (int i = 0; i < 4; ++i) {
+        const double u = r.command.saturated(i), tol = 1e-9 * std::max(1.0, std::abs(box.hi(i)));
+        any = any || u <= box.lo(i) + tol || u >= box.hi(i) - tol;
+      }
+      on += any ? 1 : 0;
+    }
+    EXPECT_DOUBLE_EQ(score.time_on_limit_fraction, on * run.scenario.control_period / run.scenario.duration_s);
+    (score.diverged ? saw_divergence : saw_flight) = true;
+  }
+  EXPECT_TRUE(saw_flight);
+  EXPECT_TRUE(saw_divergence);
+  // A gain set the controller refuses: no run is set up, and J is 1000.
+  ControllerParameters bad = p;
+  bad.as<DiEnmpcParameters<double>>().eps_t = -1.0;
+  const std::vector<TrainingRun> two(all.begin(), all.begin() + 2);
+  const std::vector<RunScore> refused = fly_runs(two, bad, 1);
+  EXPECT_FALSE(refused[0].ok);
+  EXPECT_EQ(protocol_objective(two, refused, 0.1).J, 1000.0);
+}
+
+// The suite's per-set figures and its pair records (tool/suite.hpp), from records made by hand:
+// means over the seeds that did not diverge, the count with its Clopper-Pearson interval, and the
+// pair's paired differences over the seeds on which both flew, with the outcome of the page's rule.
+TEST(ProtocolSuite, SummaryAndPairRecordsByHand) {
+  nlohmann::json runs = nlohmann::json::array();
+  const auto run = [&](const char* set, std::uint64_t seed, bool diverged, double rmse, double effort) {
+    runs.push_back({{"flight", "f"}, {"set", set}, {"seed", seed}, {"diverged", diverged}, {"rmse", rmse},
+                    {"effort", effort}, {"time_on_limit_s", 0.5}, {"time_on_rate_limit_s", 0.0}});
+  };
+  // A flies 0.20 + 0.01 i, B 0.30 + 0.01 i on seeds 1-5 (A - B = -0.1 exactly... to rounding); A
+  // diverges on seed 6, where B flies; effort 1 for both.
+  for (int i = 1; i <= 5; ++i) {
+    run("a/x", i, false, 0.20 + 0.01 * i, 1.0);
+    run("b/y", i, false, 0.30 + 0.01 * i, 1.0 + 0.001 * i);
+  }
+  run("a/x", 6, true, 9.0, 9.0);
+  run("b/y", 6, false, 0.5, 1.0);
+  const nlohmann::json sum = suite_summary(runs, {"f"}, {"a/x", "b/y"}, {"a/x", "b/y"});
+  const nlohmann::json& a = sum["flights"][0]["sets"]["a/x"];
+  EXPECT_EQ(a["runs"], 6);
+  EXPECT_EQ(a["diverged"], 1);
+  EXPECT_NEAR(a["rmse_mean"].get<double>(), 0.23, 1e-12);  // (0.21 + ... + 0.25) / 5
+  EXPECT_NEAR(a["diverged_hi"].get<double>(), 0.6412, 1e-4);  // 1 of 6: the tables' 0.975 bound 0.6412
+  const nlohmann::json& b = sum["flights"][0]["sets"]["b/y"];
+  EXPECT_NEAR(b["rmse_mean"].get<double>(), (0.31 + 0.32 + 0.33 + 0.34 + 0.35 + 0.5) / 6, 1e-12);
+  const nlohmann::json& pr = sum["flights"][0]["pairs"][0];
+  EXPECT_EQ(pr["b_only_survived"], 1);
+  EXPECT_EQ(pr["rmse_diff"]["n"], 5);
+  EXPECT_NEAR(pr["rmse_diff"]["mean"].get<double>(), -0.1, 1e-12);
+  EXPECT_LT(pr["rmse_diff"]["hi"].get<double>(), 0.0);
+  EXPECT_NEAR(pr["effort_diff"]["mean"].get<double>(), -0.003, 1e-12);  // -(1 + ... + 5) / 5 / 1000
+  EXPECT_EQ(pr["outcome"], "win");  // better RMSe, lower effort: a win (one divergence decides nothing)
+  ASSERT_EQ(sum["pairs"].size(), 1u);
+  EXPECT_EQ(sum["pairs"][0]["win"], 1);
+  EXPECT_EQ(sum["pairs"][0]["loss"], 0);
+}
+
+// Version 3's folder: its training flights and e01-e10 are version 1's files; e11-e18 are e02 on
+// the eight corners of the complementary half fraction (docs/protocol.md, "Evaluation"), the
+// corner study's corners that the protocol does not train on, and nothing else differs.
+TEST(ProtocolFlights, VersionThreeKeepsVersionOnesFlightsAndAddsTheHeldOutCorners) {
+  const std::string v3 = std::string(HELICONTROL_SOURCE_DIR) + "/examples/protocol/v3";
+  std::vector<ScenarioFile> t1, t3, e1, e3;
+  std::string error;
+  ASSERT_TRUE(load_protocol_flights(kProtocol + "/training", &t1, &error)) << error;
+  ASSERT_TRUE(load_protocol_flights(v3 + "/training", &t3, &error)) << error;
+  ASSERT_TRUE(load_protocol_flights(kProtocol + "/evaluation", &e1, &error)) << error;
+  ASSERT_TRUE(load_protocol_flights(v3 + "/evaluation", &e3, &error)) << error;
+  ASSERT_EQ(t1.size(), t3.size());
+  for (std::size_t i = 0; i < t1.size(); ++i) EXPECT_EQ(scenario_to_json(t1[i]), scenario_to_json(t3[i]));
+  ASSERT_EQ(e3.size(), e1.size() + 8);
+  for (std::size_t i = 0; i < e1.size(); ++i) EXPECT_EQ(scenario_to_json(e1[i]), scenario_to_json(e3[i]));
+  const ScenarioFile& e02 = e1.at(1);
+  ASSERT_EQ(e02.name, "e02-table1-servos");
+  std::set<int> corners;
+  for (std::size_t i = e1.size(); i < e3.size(); ++i) {
+    const ScenarioFile& f = e3[i];
+    const int c = static_cast<int>(i - e1.size());
+    EXPECT_EQ(f.name, "e" + std::to_string(11 + c) + "-heldout-" + std::to_string(c));
+    int k = -1;  // the full-factorial corner with these three levels off the training half
+    for (int j = 0; j < 16; ++j)
+      if ((j & 7) == c && protocol_corner_of(j) < 0) k = j;
+    ASSERT_GE(k, 0);
+    corners.insert(k);
+    ScenarioFile want = e02;
+    want.scenario = full_corner_plant(e02.scenario, k);
+    nlohmann::json a = scenario_to_json(f), b = scenario_to_json(want);
+    for (nlohmann::json* j : {&a, &b}) {
+      j->erase("name");
+      j->erase("description");
+    }
+    EXPECT_EQ(a, b) << f.name;
+  }
+  EXPECT_EQ(corners.size(), 8u);
 }
 
 TEST(ProtocolTuning, EveryControllerStartsFromItsPaperGainsToldOneTick) {
