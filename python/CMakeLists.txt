@@ -12,6 +12,9 @@ pybind11_add_module(helicontrol_python MODULE NO_EXTRAS src/module.cpp src/fligh
 set_target_properties(helicontrol_python PROPERTIES OUTPUT_NAME _core
                       LIBRARY_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/helicontrol)
 target_link_libraries(helicontrol_python PRIVATE helicontrol_sim helicontrol_warnings)
+# The bindings fly nothing (flights.cpp and the library do): -O1 halves their compile time, which
+# the README's test command pays (docs/performance/python_build_times.txt).
+set_source_files_properties(src/module.cpp PROPERTIES COMPILE_OPTIONS -O1)
 
 set(helicontrol_python_files __init__.py cluster.py)
 foreach(f ${helicontrol_python_files})
