@@ -1,0 +1,443 @@
+#!/usr/bin/python3
+"""Benchmark protocol version 3's search and selection (docs/protocol.md, "Tuning, version 3").
+
+    protocol_v3.py search [--budget B] [--entries E ...] [--scheduler ADDRESS | --workers N]
+    protocol_v3.py status            the convergence rule, entry by entry and run by run
+    protocol_v3.py select            the presets, fronts and bounds from the archives: search.json
+
+Every entry's runs (five weights with search seed 1, w = 0.1 also with seed 2) are CMA-ES with
+IPOP restarts from Debian's python3-cmaes, in the normalised log box of the entry's searched knobs.
+The objective is the C++ one (helicontrol.fly_runs and helicontrol.protocol_objective); a
+generation's points fan out over a Dask client as tasks of one gain set's 64 training runs.
+
+The archive is the state. For every evaluation the search appends one line to
+docs/results/v3/search/<entry>.jsonl.gz: the run, the restart, the generation, a hash of the point
+and the objective's parts. A run is resumed by replaying its archive through the library: the same
+seeds ask the same points (their hashes are checked), the archived parts answer them, and the run
+continues where it stopped. So raising the budget continues every run, and `select` regenerates
+every point of the archive without flying.
+"""
+
+import argparse
+import gzip
+import hashlib
+import json
+import math
+import os
+import sys
+import time
+
+import numpy as np
+from cmaes import CMA
+
+import helicontrol as hc
+from helicontrol import _core
+
+PROTOCOL = os.path.join("examples", "protocol", "v3")
+OUT = os.path.join("docs", "results", "v3")
+WEIGHTS = [0.0, 0.03, 0.1, 0.3, 1.0]
+RUNS = [(w, 1) for w in WEIGHTS] + [(0.1, 2)]
+FIRST_BUDGET = 1200
+SIGMA0 = 0.3
+LATENCY = {"latency_ticks": 1, "latency_servo_tau_s": [0.05] * 4}
+REFUSED_J = 1000.0
+
+# name: (controller, start preset, label); docs/protocol.md, "Entries of version 3".
+ENTRIES = {
+    "di-enmpc": ("di-enmpc", "paper-fixed", "DI-ENMPC as printed"),
+    "enmpc": ("enmpc", "paper", "ENMPC+DOB"),
+    "dob-csmc": ("dob-csmc", "paper", "DOB-CSMC"),
+    "cascaded-pid": ("cascaded-pid", "first-principles", "cascaded PID (labelled)"),
+    "di-enmpc-refined": ("di-enmpc", "refined", "DI-ENMPC with the project's refinements (labelled)"),
+    "di-enmpc-servo": ("di-enmpc", "servo-tuned", "DI-ENMPC with the servo in its inversion (labelled)"),
+}
+
+
+def run_name(w, seed):
+    return "w%g-s%d" % (w, seed)
+
+
+# ---- the search space -----------------------------------------------------------------------------
+
+class Space:
+    """An entry's searched knobs (the start's knobs; a refinement knob only when the start has it
+    on) and the map z in [0, 1]^n <-> knob values lo (hi / lo)^z."""
+
+    def __init__(self, entry):
+        self.entry = entry
+        self.controller, self.preset, self.label = ENTRIES[entry]
+        start = hc.controller(self.controller, self.preset, **LATENCY).knobs()
+        table = hc.knobs(self.controller)
+        self.keys = [k for k in sorted(table) if not table[k]["refinement"] or start[k] > 0]
+        self.lo = np.array([table[k]["lo"] for k in self.keys], dtype=float)
+        self.hi = np.array([table[k]["hi"] for k in self.keys], dtype=float)
+        self.start = {k: start[k] for k in self.keys}
+        self.z0 = np.clip(self.z_of(start), 0.0, 1.0)
+
+    @property
+    def dim(self):
+        return len(self.keys)
+
+    def z_of(self, values):
+        v = np.array([values[k] for k in self.keys], dtype=float)
+        return np.log(v / self.lo) / np.log(self.hi / self.lo)
+
+    def knobs(self, z):
+        v = self.lo * (self.hi / self.lo) ** np.asarray(z, dtype=float)
+        return {k: float(min(max(x, lo), hi)) for k, x, lo, hi in zip(self.keys, v, self.lo, self.hi)}
+
+    def spec(self, z=None, preset=None):
+        """The gain set of point z (the start's other parameters, the protocol's latency), or of a
+        shipped preset told the protocol's latency."""
+        if preset is not None:
+            return hc.controller(self.controller, preset, **LATENCY)
+        return hc.controller(self.controller, self.preset, gains=self.knobs(z), **LATENCY)
+
+    def known_presets(self):
+        """The shipped presets of the controller whose searched knobs are the entry's."""
+        table = hc.knobs(self.controller)
+        out = []
+        for p in hc.presets(self.controller):
+            v = hc.controller(self.controller, p, **LATENCY).knobs()
+            keys = [k for k in sorted(table) if not table[k]["refinement"] or v[k] > 0]
+            if keys == self.keys:
+                out.append(p)
+        return out
+
+
+def point_hash(z):
+    return hashlib.sha256(np.asarray(z, dtype=np.float64).tobytes()).hexdigest()[:16]
+
+
+def J_of(parts, w):
+    """J(p, w) from an evaluation's parts (docs/protocol.md, "Objective"): the C++ objective's
+    arithmetic, tracking + w * effort + penalty, or 1000 for a refused gain set."""
+    return REFUSED_J if parts["x"] else parts["t"] + w * parts["e"] + parts["p"]
+
+
+# ---- one run: CMA-ES with IPOP restarts ----------------------------------------------------------
+
+class Run:
+    def __init__(self, space, w, seed):
+        self.space, self.w, self.seed = space, w, seed
+        self.name = run_name(w, seed)
+        self.restart = -1
+        self.evaluations = 0
+        self.best_by_evaluation = []  # the run's best J after each evaluation
+        self.points = []  # (z, parts) of every evaluation, in order (select)
+        self._new_restart()
+
+    def _new_restart(self):
+        self.restart += 1
+        n = self.space.dim
+        self.lam = (4 + int(math.floor(3 * math.log(n)))) * 2 ** self.restart
+        if self.restart == 0:
+            mean = self.space.z0
+        else:
+            mean = np.random.default_rng([self.seed, self.restart]).uniform(0.0, 1.0, n)
+        bounds = np.array([[0.0, 1.0]] * n)
+        self.cma = CMA(mean=np.array(mean, dtype=float), sigma=SIGMA0, bounds=bounds, seed=1000 * self.seed + self.restart,
+                       population_size=self.lam)
+        self.generation = 0
+        self.restart_best = []  # the restart's best J after each of its generations
+
+    def ask(self):
+        return [self.cma.ask() for _ in range(self.lam)]
+
+    def tell(self, zs, parts):
+        Js = [J_of(p, self.w) for p in parts]
+        self.cma.tell(list(zip(zs, Js)))
+        for z, p, J in zip(zs, parts, Js):
+            self.evaluations += 1
+            best = min(J, self.best_by_evaluation[-1]) if self.best_by_evaluation else J
+            self.best_by_evaluation.append(best)
+            self.points.append((np.array(z), p))
+        self.generation += 1
+        self.restart_best.append(min(Js + self.restart_best[-1:]))
+        if self.cma.should_stop() or self._stagnant():
+            self._new_restart()
+
+    def _stagnant(self):
+        """The restart's best J fell by no more than 0.1 % over its last 10 + ceil(30 n / lambda)
+        generations."""
+        g = 10 + int(math.ceil(30 * self.space.dim / self.lam))
+        if len(self.restart_best) <= g:
+            return False
+        then, now = self.restart_best[-1 - g], self.restart_best[-1]
+        return then - now <= 0.001 * abs(then)
+
+    def best(self):
+        return self.best_by_evaluation[-1] if self.best_by_evaluation else math.inf
+
+
+# ---- the archive ----------------------------------------------------------------------------------
+
+def archive_path(entry):
+    return os.path.join(OUT, "search", entry + ".jsonl.gz")
+
+
+def read_archive(entry):
+    path = archive_path(entry)
+    if not os.path.exists(path):
+        return []
+    with gzip.open(path, "rt") as f:
+        return [json.loads(line) for line in f if line.strip()]
+
+
+def append_archive(entry, lines):
+    os.makedirs(os.path.dirname(archive_path(entry)), exist_ok=True)
+    with gzip.open(archive_path(entry), "at") as f:
+        for line in lines:
+            f.write(json.dumps(line, sort_keys=True) + "\n")
+
+
+def parts_line(parts, scores):
+    refused = any(not s.ok for s in scores)
+    return {"t": parts["tracking"], "e": parts["effort"], "p": parts["penalty"], "d": parts["diverged"], "x": int(refused)}
+
+
+def replay(space, archive):
+    """The entry's runs and known points, rebuilt from its archive without flying: every run asks
+    its points again, which must hash as archived, and is told the archived parts."""
+    known = [a for a in archive if a["run"] == "known"]
+    by_run = {}
+    for a in archive:
+        if a["run"] != "known":
+            by_run.setdefault(a["run"], []).append(a)
+    runs = []
+    for w, seed in RUNS:
+        r = Run(space, w, seed)
+        lines = by_run.pop(r.name, [])
+        i = 0
+        while i < len(lines):
+            zs = r.ask()
+            gen = lines[i:i + len(zs)]
+            if len(gen) < len(zs):
+                raise SystemExit("%s %s: the archive ends inside a generation (%d of %d points)" %
+                                 (space.entry, r.name, len(gen), len(zs)))
+            for z, a in zip(zs, gen):
+                if a["zh"] != point_hash(z) or a["r"] != r.restart or a["g"] != r.generation:
+                    raise SystemExit("%s %s: evaluation %d is not the point the search asks again (restart %d, "
+                                     "generation %d): the archive and the search disagree" %
+                                     (space.entry, r.name, r.evaluations, r.restart, r.generation))
+            r.tell(zs, gen)
+            i += len(zs)
+        runs.append(r)
+    if by_run:
+        raise SystemExit("%s: archive lines of unknown runs %s" % (space.entry, sorted(by_run)))
+    return runs, known
+
+
+# ---- evaluation on a Dask client -------------------------------------------------------------------
+
+def _fly(runs, spec):
+    return _core.fly_runs(runs, spec, 1)
+
+
+class Evaluator:
+    def __init__(self, client, runs):
+        self.client = client
+        self.runs = runs
+        self.runs_future = client.scatter([runs], broadcast=True)[0]  # one object: the list of runs
+
+    def parts(self, specs):
+        """The objective's parts of every spec (None: refused at construction)."""
+        futures = {i: self.client.submit(_fly, self.runs_future, s, pure=False) for i, s in enumerate(specs) if s is not None}
+        out = []
+        for i, s in enumerate(specs):
+            if s is None:
+                out.append({"t": 0.0, "e": 0.0, "p": 0.0, "d": 0, "x": 1})
+                continue
+            scores = futures[i].result()
+            parts = hc.protocol_objective(self.runs, scores, 0.0)
+            out.append(parts_line(parts, scores))
+        return out
+
+
+def spec_or_refused(space, z=None, preset=None):
+    try:
+        return space.spec(z, preset)
+    except ValueError:
+        return None  # the controller refuses the gain set: J = 1000, nothing flown
+
+
+def client_of(args):
+    from dask.distributed import Client
+    if args.scheduler:
+        return Client(args.scheduler)
+    from helicontrol import cluster
+    return cluster.local_client(n_workers=args.workers)
+
+
+def workers_of(client):
+    return len(client.scheduler_info().get("workers", {}))
+
+
+def search(args):
+    entries = args.entries or list(ENTRIES)
+    client = client_of(args)
+    runs = hc.training_runs(PROTOCOL)
+    ev = Evaluator(client, runs)
+    state = {}
+    for e in entries:
+        space = Space(e)
+        archive = read_archive(e)
+        rs, known = replay(space, archive)
+        if not known:  # the shipped presets first (docs/protocol.md, "Known points")
+            names = space.known_presets()
+            parts = ev.parts([spec_or_refused(space, preset=p) for p in names])
+            append_archive(e, [dict(pt, run="known", preset=p) for p, pt in zip(names, parts)])
+            print("%s: %d known presets evaluated (%s)" % (e, len(names), ", ".join(names)), flush=True)
+        state[e] = (space, rs)
+        print("%s: %d knobs (%s); resumed at %s evaluations" %
+              (e, space.dim, ", ".join(space.keys), ", ".join("%s %d" % (r.name, r.evaluations) for r in rs)), flush=True)
+    rounds_path = os.path.join(OUT, "search", "rounds.jsonl")
+    stop = os.path.join(OUT, "search", "STOP")
+    while True:
+        if os.path.exists(stop):  # a clean stop between rounds: `touch <out>/search/STOP`
+            os.remove(stop)
+            print("stopped on request; the archive is whole", flush=True)
+            break
+        active = [(e, r) for e, (space, rs) in state.items() for r in rs if r.evaluations < args.budget]
+        if not active:
+            break
+        t0 = time.time()
+        asked, specs = [], []
+        for e, r in active:
+            zs = r.ask()
+            asked.append((e, r, zs, r.restart, r.generation))
+            specs.extend(spec_or_refused(state[e][0], z) for z in zs)
+        parts = ev.parts(specs)
+        k = 0
+        for e, r, zs, restart, generation in asked:
+            gen = parts[k:k + len(zs)]
+            k += len(zs)
+            r.tell(zs, gen)
+            append_archive(e, [dict(p, run=r.name, r=restart, g=generation, zh=point_hash(z)) for z, p in zip(zs, gen)])
+        seconds = time.time() - t0
+        with open(rounds_path, "a") as f:
+            f.write(json.dumps({"evaluations": len(specs), "seconds": round(seconds, 3), "workers": workers_of(client),
+                                "budget": args.budget}) + "\n")
+        done = sum(r.evaluations for _, (s, rs) in state.items() for r in rs)
+        print("round: %d evaluations in %.1f s on %d workers (%.3f s each); %d evaluated in all, budget %d per run" %
+              (len(specs), seconds, workers_of(client), seconds / max(1, len(specs)), done, args.budget), flush=True)
+    client.close()
+
+
+# ---- the convergence rule and the selection ---------------------------------------------------------
+
+def convergence(rs, budget):
+    """docs/protocol.md, "Convergence rule": (1) the two runs at w = 0.1 agree within 2 %; (2) every
+    run lowered its best J by less than 0.5 % over the last quarter of the budget."""
+    out = {"runs": {}, "met": True}
+    for r in rs:
+        n = min(budget, r.evaluations)
+        if n < budget:
+            out["runs"][r.name] = {"evaluations": r.evaluations, "met": False, "why": "budget not reached"}
+            out["met"] = False
+            continue
+        b = r.best_by_evaluation
+        q, end = b[(3 * budget) // 4 - 1], b[budget - 1]
+        met = q - end <= 0.005 * end
+        out["runs"][r.name] = {"evaluations": r.evaluations, "best_at_three_quarters": q, "best": end,
+                               "last_quarter_change": (end - q) / q if q else 0.0, "met": met}
+        out["met"] = out["met"] and met
+    pair = [r for r in rs if r.w == 0.1]
+    if len(pair) == 2 and all(r.evaluations >= budget for r in pair):
+        J1, J2 = (r.best_by_evaluation[budget - 1] for r in pair)
+        agree = abs(J1 - J2) <= 0.02 * min(J1, J2)
+        out["seeds_at_0.1"] = {"J": [J1, J2], "relative_gap": abs(J1 - J2) / min(J1, J2), "met": agree}
+        out["met"] = out["met"] and agree
+    else:
+        out["seeds_at_0.1"] = {"met": False, "why": "budget not reached"}
+        out["met"] = False
+    return out
+
+
+def status(args):
+    for e in args.entries or list(ENTRIES):
+        space = Space(e)
+        rs, known = replay(space, read_archive(e))
+        c = convergence(rs, args.budget)
+        print("%s (%s): rule %s at budget %d" % (e, space.label, "met" if c["met"] else "not met", args.budget))
+        for name, v in c["runs"].items():
+            if "best" in v:
+                print("  %s: %d evaluations, best J %.4f (%.4f at 3/4: %+.2f %%) %s" %
+                      (name, v["evaluations"], v["best"], v["best_at_three_quarters"], 100 * v["last_quarter_change"],
+                       "met" if v["met"] else "NOT met"))
+            else:
+                print("  %s: %d evaluations, %s" % (name, v["evaluations"], v["why"]))
+        s = c["seeds_at_0.1"]
+        if "J" in s:
+            print("  w 0.1, seeds 1 and 2: J %.4f and %.4f, gap %.2f %% %s" %
+                  (s["J"][0], s["J"][1], 100 * s["relative_gap"], "met" if s["met"] else "NOT met"))
+
+
+def preset_name(entry, w):
+    base = "balanced" if w == 0.1 else "front-%g" % w
+    return {"di-enmpc-refined": "refined-", "di-enmpc-servo": "servo-"}.get(entry, "") + base
+
+
+def select(args):
+    record = {"protocol": 3, "budget": args.budget, "entries": {}}
+    for e in args.entries or list(ENTRIES):
+        space = Space(e)
+        rs, known = replay(space, read_archive(e))
+        archive = [{"known": k["preset"], "parts": k} for k in known]
+        for r in rs:
+            for i, (z, p) in enumerate(r.points):
+                archive.append({"run": r.name, "index": i, "z": z, "parts": p})
+        presets = {}
+        for w in WEIGHTS:
+            best = min(range(len(archive)), key=lambda i: (J_of(archive[i]["parts"], w), i))
+            a = archive[best]
+            p = a["parts"]
+            knobs = (hc.controller(space.controller, a["known"], **LATENCY).knobs() if "known" in a else space.knobs(a["z"]))
+            knobs = {k: knobs[k] for k in space.keys}
+            z = space.z_of(knobs)
+            presets[preset_name(e, w)] = {
+                "weight": w, "J": J_of(p, w), "tracking": p["t"], "effort": p["e"], "penalty": p["p"], "diverged": p["d"],
+                "from": ("known preset " + a["known"]) if "known" in a else "%s evaluation %d" % (a["run"], a["index"]),
+                "knobs": knobs,
+                "on_bound": [k for k, zk in zip(space.keys, z) if zk <= 0.01 or zk >= 0.99]}
+        front = []
+        clean = [a for a in archive if not a["parts"]["x"] and a["parts"]["d"] == 0 and a["parts"]["p"] == 0]
+        for a in sorted(clean, key=lambda a: (a["parts"]["t"], a["parts"]["e"])):
+            if not front or a["parts"]["e"] < front[-1]["effort"]:
+                front.append({"tracking": a["parts"]["t"], "effort": a["parts"]["e"]})
+        record["entries"][e] = {
+            "controller": space.controller, "start": space.preset, "label": space.label, "knobs": space.keys,
+            "evaluations": sum(r.evaluations for r in rs), "known": {k["preset"]: k for k in known},
+            "convergence": convergence(rs, args.budget), "presets": presets, "front": front}
+    rounds = []
+    path = os.path.join(OUT, "search", "rounds.jsonl")
+    if os.path.exists(path):
+        rounds = [json.loads(x) for x in open(path) if x.strip()]
+    record["compute"] = {"rounds": len(rounds), "evaluations": sum(r["evaluations"] for r in rounds),
+                         "seconds": sum(r["seconds"] for r in rounds),
+                         "workers": sorted({r["workers"] for r in rounds})}
+    with open(os.path.join(OUT, "search.json"), "w") as f:
+        json.dump(record, f, indent=1, sort_keys=True)
+        f.write("\n")
+    print("wrote %s" % os.path.join(OUT, "search.json"))
+
+
+def main():
+    global OUT
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    sub = ap.add_subparsers(dest="command", required=True)
+    for name in ("search", "status", "select"):
+        p = sub.add_parser(name)
+        p.add_argument("--budget", type=int, default=FIRST_BUDGET, help="evaluations per run (default %d)" % FIRST_BUDGET)
+        p.add_argument("--entries", nargs="*", choices=list(ENTRIES), help="default: every entry")
+        p.add_argument("--out", default=OUT, help="the record's folder (default %s)" % OUT)
+        if name == "search":
+            p.add_argument("--scheduler", help="address of a Dask scheduler (default: a LocalCluster here)")
+            p.add_argument("--workers", type=int, default=None, help="LocalCluster workers (default: the cores)")
+    args = ap.parse_args()
+    OUT = args.out
+    {"search": search, "status": status, "select": select}[args.command](args)
+
+
+if __name__ == "__main__":
+    main()
