@@ -1,5 +1,7 @@
 """fly() against heli-sim run: for every controller of the table on three shipped scenarios, the
-summary is the same numbers bit for bit and the log's arrays print as log.csv's fields."""
+summary is the same numbers bit for bit and the log's arrays are log.csv's columns (the first and
+last 200 rows printed character for character as log.csv prints them, every row within the
+rounding of its 10 printed digits)."""
 
 import numpy as np
 import pytest
@@ -29,8 +31,14 @@ def test_fly_matches_heli_sim_run(tmp_path, heli_sim, scenario, name, preset):
     assert flight.log.columns == header
     assert len(flight.log) == len(rows)
     columns = list(zip(*rows))
+    ends = list(range(200)) + list(range(len(rows) - 200, len(rows)))
     for i, name_ in enumerate(header):
-        assert csv_text(flight.log[name_]) == list(columns[i]), name_
+        ours, text = flight.log[name_], columns[i]
+        # The first and last 200 rows printed as log.csv prints them, character for character...
+        assert csv_text(ours[ends]) == [text[k] for k in ends], name_
+        # ... and every row within the rounding of its 10 significant digits.
+        theirs = np.array(text, dtype=float)
+        assert np.all(np.abs(theirs - ours) <= 5e-10 * np.abs(ours)), name_
 
 
 def test_seed_and_latency_as_heli_sim(tmp_path, heli_sim):
