@@ -592,6 +592,23 @@ int finish_suite(const std::string& out, nlohmann::json record) {
     md += "| " + t["pair"].get<std::string>() + " | " + std::to_string(t["win"].get<int>()) + " | " +
           std::to_string(t["tie"].get<int>()) + " | " + std::to_string(t["trade"].get<int>()) + " | " +
           std::to_string(t["loss"].get<int>()) + " |\n";
+  const nlohmann::json& groups = record["summary"]["groups"];
+  if (groups.size() > 1) {  // version 3: e01-e10 and the held-out plants counted apart (tool/suite.hpp)
+    md += "\nThe same counts over the flights e01–e10 and over the held-out plants:\n\n"
+          "| A vs B | flights: wins / ties / trades / losses | held-out: wins / ties / trades / losses |\n|---|---|---|\n";
+    const auto counts = [&](const char* group, const std::string& pair) {
+      if (!groups.contains(group)) return std::string("-");
+      for (const nlohmann::json& t : groups[group])
+        if (t["pair"] == pair)
+          return std::to_string(t["win"].get<int>()) + " / " + std::to_string(t["tie"].get<int>()) + " / " +
+                 std::to_string(t["trade"].get<int>()) + " / " + std::to_string(t["loss"].get<int>());
+      return std::string("-");
+    };
+    for (const nlohmann::json& t : record["summary"]["pairs"]) {
+      const std::string pair = t["pair"].get<std::string>();
+      md += "| " + pair + " | " + counts("flights", pair) + " | " + counts("held-out", pair) + " |\n";
+    }
+  }
   std::string error;
   if (!write_json(fs::path(out) / "suite.json", record, &error)) return fail(error);
   if (!write_file(fs::path(out) / "suite.md", md, &error)) return fail(error);
@@ -693,6 +710,59 @@ int cmd_suite(const std::string& protocol, const std::string& out, int threads, 
                            {"seeds_from", seeds_from},     {"shard", std::to_string(shard) + "/" + std::to_string(count)},
                            {"runs", runs}};
   return finish_suite(out, record);
+}
+
+/// The verdict in a few lines (the main job's last output, docs/results.md): per pair of `balanced`
+/// presets the outcomes of the protocol's rule over the suite's flights (and over its groups, where
+/// it has held-out plants), then on the Table I flight the paired RMSe and effort differences with
+/// their 95 % intervals and the outcome. Reads a table1.json and a suite.json; flies nothing.
+int cmd_verdict(const std::string& table1_path, const std::string& suite_path) {
+  nlohmann::json t, s;
+  JsonFileError file_error;
+  if (!load_json_file(table1_path, &t, &file_error, false)) return fail(file_error.message(table1_path));
+  if (!load_json_file(suite_path, &s, &file_error, false)) return fail(file_error.message(suite_path));
+  const auto is_balanced = [](const std::string& id) { return id.size() > 9 && id.compare(id.size() - 9, 9, "/balanced") == 0; };
+  if (!t.contains("comparisons") || !t["comparisons"].is_array()) return fail(table1_path + ": not a table1.json: needs \"comparisons\"");
+  if (!s.contains("summary") || !s["summary"].contains("pairs")) return fail(suite_path + ": not a suite.json: needs \"summary\".\"pairs\"");
+  const nlohmann::json& sum = s["summary"];
+  std::string text = "Verdict, the `balanced` presets (A against B, the outcome for A: docs/protocol.md's rule)\n";
+  text += "  over the suite (" + suite_path + ": " + std::to_string(s["flights"].size()) + " flights, paired seeds):\n";
+  const auto counts = [](const nlohmann::json& c) {
+    const auto n = [&](const char* key, const char* one, const char* many) {
+      const int k = c[key].get<int>();
+      return std::to_string(k) + " " + (k == 1 ? one : many);
+    };
+    return n("win", "win", "wins") + ", " + n("tie", "tie", "ties") + ", " + n("trade", "trade", "trades") + ", " +
+           n("loss", "loss", "losses");
+  };
+  for (const nlohmann::json& c : sum["pairs"]) {
+    const std::string pair = c["pair"].get<std::string>();
+    const std::size_t vs = pair.find(" vs ");
+    if (vs == std::string::npos || !is_balanced(pair.substr(0, vs)) || !is_balanced(pair.substr(vs + 4))) continue;
+    text += "    " + pair + ": " + counts(c);
+    if (sum.contains("groups") && sum["groups"].size() > 1) {
+      std::string parts;
+      for (const auto& [group, list] : sum["groups"].items())
+        for (const nlohmann::json& g : list)
+          if (g["pair"] == pair) parts += (parts.empty() ? "" : "; ") + group + " " + counts(g);
+      text += " (" + parts + ")";
+    }
+    text += "\n";
+  }
+  text += "  on the Table I flight (" + table1_path + ", A - B over the seeds both fly, 95 % intervals):\n";
+  for (const nlohmann::json& c : t["comparisons"]) {
+    const std::string a = c["ours"].get<std::string>(), b = c["baseline"].get<std::string>();
+    if (!is_balanced(a) || !is_balanced(b)) continue;
+    const nlohmann::json& p = c["paired"];
+    const auto iv = [](const nlohmann::json& x, const char* f) {
+      return x["n"].get<int>() < 2 ? std::string("-")
+                                   : fmt(f, x["mean"].get<double>()) + " [" + fmt(f, x["lo"].get<double>()) + ", " +
+                                         fmt(f, x["hi"].get<double>()) + "]";
+    };
+    text += "    " + a + " - " + b + ": RMSe " + iv(p["rmse_diff"], "%+.4f") + ", effort " + iv(p["effort_diff"], "%+.3f") +
+            " (" + std::to_string(p["rmse_diff"]["n"].get<int>()) + " seeds): " + p["outcome"].get<std::string>() + "\n";
+  }
+  return print_output(text);
 }
 
 int cmd_campaign(const std::string& file, const std::string& out, int threads, const std::string& shard_text,
@@ -1045,6 +1115,11 @@ int heli_sim_main(int argc, char** argv) {
   corners->add_option("--threads", threads, "worker threads")->check(CLI::Range(1, 64));
   corners->add_option("--out", corners_out, "output directory: corners.json, corners.md")->required();
 
+  std::string verdict_table1 = "out/table1/table1.json", verdict_suite = "docs/results/suite.json";
+  CLI::App* verdict = app.add_subcommand("verdict", "the verdict in a few lines from a table1.json and a suite.json");
+  verdict->add_option("--table1", verdict_table1, "the Table I record (default: out/table1/table1.json)");
+  verdict->add_option("--suite", verdict_suite, "the suite record (default: docs/results/suite.json)");
+
   bool markdown = false;
   CLI::App* knobs_cmd = app.add_subcommand("knobs", "print every controller's knobs: ranges and what they set");
   knobs_cmd->add_flag("--markdown", markdown, "as the Markdown table of docs/results.md");
@@ -1075,6 +1150,7 @@ int heli_sim_main(int argc, char** argv) {
     if (*margins)
       return cmd_margins(scenario, margins_out, margin_sets, margin_seeds, margins_latency, margins_sweeps, threads,
                          !no_plots);
+    if (*verdict) return cmd_verdict(verdict_table1, verdict_suite);
     if (*scen) return cmd_scenario(name);
     if (*knobs_cmd) return cmd_knobs(markdown);
     if (*corners) return cmd_corners(corners_protocol, corner_sets, corners_latency, threads, corners_gains, corners_out);

@@ -146,9 +146,18 @@ inline nlohmann::json pair_json(const std::string& a, const std::string& b,
           {"outcome", outcome_name(c.outcome)}};
 }
 
+/// The group of an evaluation flight in the summary's counts (docs/protocol.md, "Evaluation"):
+/// "held-out" for version 3's plants of the complementary half fraction (files `eNN-heldout-K`),
+/// "flights" for every other flight.
+inline std::string suite_flight_group(const std::string& flight) {
+  return flight.find("-heldout-") != std::string::npos ? "held-out" : "flights";
+}
+
 /// The summary of a suite's records: per flight the figures of every set and the comparisons of
 /// every pair of `balanced` presets (both orders are one comparison: a before b in the set list),
-/// then per pair of controllers the count of each outcome over the flights.
+/// then per pair of controllers the count of each outcome over all the flights (`pairs`) and over
+/// each group of suite_flight_group separately (`groups`: group -> the same list; a suite without
+/// held-out flights has the one group "flights").
 inline nlohmann::json suite_summary(const nlohmann::json& runs, const std::vector<std::string>& flights,
                                     const std::vector<std::string>& sets, const std::vector<std::string>& compared) {
   std::map<std::string, std::map<std::string, std::map<std::uint64_t, const nlohmann::json*>>> by;  // flight, set, seed
@@ -156,6 +165,7 @@ inline nlohmann::json suite_summary(const nlohmann::json& runs, const std::vecto
     by[r["flight"].get<std::string>()][r["set"].get<std::string>()][r["seed"].get<std::uint64_t>()] = &r;
   nlohmann::json out = {{"flights", nlohmann::json::array()}, {"pairs", nlohmann::json::array()}};
   std::map<std::string, std::map<std::string, int>> tally;  // "a vs b" -> outcome -> count
+  std::map<std::string, std::map<std::string, std::map<std::string, int>>> group_tally;  // group -> tally
   for (const std::string& f : flights) {
     nlohmann::json fj = {{"flight", f}, {"sets", nlohmann::json::object()}, {"pairs", nlohmann::json::array()}};
     for (const std::string& s : sets) {
@@ -166,16 +176,25 @@ inline nlohmann::json suite_summary(const nlohmann::json& runs, const std::vecto
     for (std::size_t i = 0; i < compared.size(); ++i)
       for (std::size_t j = i + 1; j < compared.size(); ++j) {
         const nlohmann::json p = pair_json(compared[i], compared[j], by[f][compared[i]], by[f][compared[j]]);
-        tally[compared[i] + " vs " + compared[j]][p["outcome"].get<std::string>()] += 1;
+        const std::string pair = compared[i] + " vs " + compared[j];
+        tally[pair][p["outcome"].get<std::string>()] += 1;
+        group_tally[suite_flight_group(f)][pair][p["outcome"].get<std::string>()] += 1;
         fj["pairs"].push_back(p);
       }
     out["flights"].push_back(fj);
   }
-  for (const auto& [pair, counts] : tally) {
-    nlohmann::json t = {{"pair", pair}};
-    for (const char* o : {"win", "tie", "trade", "loss"}) t[o] = counts.count(o) ? counts.at(o) : 0;
-    out["pairs"].push_back(t);
-  }
+  const auto counted = [](const std::map<std::string, std::map<std::string, int>>& by_pair) {
+    nlohmann::json list = nlohmann::json::array();
+    for (const auto& [pair, counts] : by_pair) {
+      nlohmann::json t = {{"pair", pair}};
+      for (const char* o : {"win", "tie", "trade", "loss"}) t[o] = counts.count(o) ? counts.at(o) : 0;
+      list.push_back(t);
+    }
+    return list;
+  };
+  out["pairs"] = counted(tally);
+  out["groups"] = nlohmann::json::object();
+  for (const auto& [group, by_pair] : group_tally) out["groups"][group] = counted(by_pair);
   return out;
 }
 

@@ -262,6 +262,43 @@ TEST(FileHelpers, ReportThePathAndTheReason) {
   fs::remove_all(dir, ec);
 }
 
+// heli-sim verdict (the main job's last lines) from records written by hand: the suite's counts of
+// the `balanced` pairs only (a pair with another preset is left out), per group where the suite has
+// held-out plants, and the Table I paired differences as recorded; a missing record is refused
+// with its path.
+TEST_F(CliErrors, VerdictPrintsTheBalancedPairsOfTheRecordsItIsGiven) {
+  const fs::path t1 = dir_ / "table1.json", su = dir_ / "suite.json", out = dir_ / "verdict.txt";
+  std::ofstream(t1) << R"({"comparisons": [
+    {"ours": "a/balanced", "baseline": "b/balanced", "paired": {"outcome": "loss",
+      "rmse_diff": {"n": 20, "mean": 0.25, "lo": 0.125, "hi": 0.375},
+      "effort_diff": {"n": 20, "mean": 0.5, "lo": 0.25, "hi": 0.75}}},
+    {"ours": "a/balanced", "baseline": "b/paper", "paired": {"outcome": "win",
+      "rmse_diff": {"n": 20, "mean": -1, "lo": -2, "hi": -0.5}, "effort_diff": {"n": 20, "mean": 0, "lo": 0, "hi": 0}}}]})";
+  std::ofstream(su) << R"({"flights": ["e01", "e11-heldout-0", "e12-heldout-1"], "summary": {
+    "pairs": [{"pair": "a/balanced vs b/balanced", "win": 1, "tie": 0, "trade": 1, "loss": 1},
+              {"pair": "a/balanced vs c/first-principles", "win": 3, "tie": 0, "trade": 0, "loss": 0}],
+    "groups": {"flights": [{"pair": "a/balanced vs b/balanced", "win": 1, "tie": 0, "trade": 0, "loss": 0}],
+               "held-out": [{"pair": "a/balanced vs b/balanced", "win": 0, "tie": 0, "trade": 1, "loss": 1}]}}})";
+  const Outcome o = sim("verdict --table1 " + q(t1) + " --suite " + q(su), out.string());
+  ASSERT_EQ(o.exit_code, 0) << o.err;
+  std::ifstream in(out);
+  std::stringstream text;
+  text << in.rdbuf();
+  const std::string v = text.str();
+  EXPECT_NE(v.find("3 flights"), std::string::npos) << v;
+  EXPECT_NE(v.find("a/balanced vs b/balanced: 1 win, 0 ties, 1 trade, 1 loss (flights 1 win, 0 ties, 0 trades, "
+                   "0 losses; held-out 0 wins, 0 ties, 1 trade, 1 loss)"),
+            std::string::npos)
+      << v;
+  EXPECT_EQ(v.find("first-principles"), std::string::npos) << v;
+  EXPECT_NE(v.find("a/balanced - b/balanced: RMSe +0.2500 [+0.1250, +0.3750], effort +0.500 [+0.250, +0.750] (20 seeds): loss"),
+            std::string::npos)
+      << v;
+  EXPECT_EQ(v.find("b/paper"), std::string::npos) << v;
+  const fs::path missing = dir_ / "missing.json";
+  expect_refused(sim("verdict --table1 " + q(t1) + " --suite " + q(missing)), 2, missing);
+}
+
 // Command-line errors are bad input too: the documented code, not CLI11's own (105, 106, ...),
 // with CLI11's message naming the option; --help is not an error.
 TEST(CliArguments, ErrorsEndWithTheBadInputCode) {

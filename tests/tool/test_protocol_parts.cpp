@@ -225,6 +225,25 @@ TEST(ProtocolSuite, SummaryAndPairRecordsByHand) {
   ASSERT_EQ(sum["pairs"].size(), 1u);
   EXPECT_EQ(sum["pairs"][0]["win"], 1);
   EXPECT_EQ(sum["pairs"][0]["loss"], 0);
+  ASSERT_EQ(sum["groups"].size(), 1u);  // no held-out flight: one group, the same counts
+  EXPECT_EQ(sum["groups"]["flights"], sum["pairs"]);
+
+  // The same records on a held-out flight as well, with B better there: the counts over all flights
+  // add the groups' counts (a win on "f", a loss on "e11-heldout-0").
+  nlohmann::json more = runs;
+  for (nlohmann::json r : runs) {
+    r["flight"] = "e11-heldout-0";
+    r["set"] = r["set"] == "a/x" ? "b/y" : "a/x";
+    more.push_back(r);
+  }
+  const nlohmann::json two = suite_summary(more, {"f", "e11-heldout-0"}, {"a/x", "b/y"}, {"a/x", "b/y"});
+  EXPECT_EQ(two["pairs"][0]["win"], 1);
+  EXPECT_EQ(two["pairs"][0]["loss"], 1);
+  ASSERT_EQ(two["groups"].size(), 2u);
+  EXPECT_EQ(two["groups"]["flights"][0]["win"], 1);
+  EXPECT_EQ(two["groups"]["flights"][0]["loss"], 0);
+  EXPECT_EQ(two["groups"]["held-out"][0]["win"], 0);
+  EXPECT_EQ(two["groups"]["held-out"][0]["loss"], 1);
 }
 
 // Version 3's folder: its training flights and e01-e10 are version 1's files; e11-e18 are e02 on
