@@ -8,7 +8,11 @@ set(Python3_EXECUTABLE ${HELICONTROL_PYTHON})
 find_package(Python3 3.9 REQUIRED COMPONENTS Interpreter Development.Module)
 find_package(pybind11 2.6 REQUIRED CONFIG)
 
-pybind11_add_module(helicontrol_python MODULE NO_EXTRAS src/module.cpp src/flights.cpp)
+# Controllers of your own (docs/python.md): C++ sources that register entries with
+# HELICONTROL_PYTHON_CONTROLLER (src/registration.hpp), compiled into the module.
+set(HELICONTROL_PYTHON_CONTROLLERS "" CACHE STRING "C++ sources of controllers of your own for the Python module")
+pybind11_add_module(helicontrol_python MODULE NO_EXTRAS src/module.cpp src/flights.cpp ${HELICONTROL_PYTHON_CONTROLLERS})
+target_include_directories(helicontrol_python PRIVATE src)
 set_target_properties(helicontrol_python PROPERTIES OUTPUT_NAME _core
                       LIBRARY_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/helicontrol)
 target_link_libraries(helicontrol_python PRIVATE helicontrol_sim helicontrol_warnings)

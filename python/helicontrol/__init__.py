@@ -36,7 +36,8 @@ DEFAULT_PROTOCOL = os.path.join("examples", "protocol", "v1")
 def controllers():
     """The controller table: per controller its name, presets (with Table I's marked, their origin
     and whether they fly), knobs with their ranges, and whether it has latency compensation. A
-    controller registered in C++ before the module is loaded appears here too."""
+    controller of your own compiled into the module (HELICONTROL_PYTHON_CONTROLLERS,
+    docs/python.md) appears here too, after the built-in ones."""
     return _core.controllers()
 
 

@@ -18,6 +18,7 @@
 
 #include "flights.hpp"
 #include "helicontrol/plan/shapes.hpp"
+#include "registration.hpp"
 #include "tool/suite_sets.hpp"
 
 namespace py = pybind11;
@@ -666,6 +667,11 @@ PyScenario scenario_from_state(py::tuple t) {
 
 PYBIND11_MODULE(_core, m) {
   m.doc() = "helicontrol's compiled core: the tool layer of src/tool/ (docs/python.md)";
+  if (!python::registration_errors().empty()) {  // HELICONTROL_PYTHON_CONTROLLERS (registration.hpp)
+    std::string reasons;
+    for (const std::string& e : python::registration_errors()) reasons += "\n" + e;
+    throw py::import_error("helicontrol: a controller of HELICONTROL_PYTHON_CONTROLLERS was refused:" + reasons);
+  }
   py::register_exception_translator([](std::exception_ptr p) {
     try {
       if (p) std::rethrow_exception(p);
