@@ -14,6 +14,22 @@ add_library(helicontrol_test_oracles STATIC support/oracles.cpp)
 target_include_directories(helicontrol_test_oracles PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(helicontrol_test_oracles PUBLIC Eigen3::Eigen PRIVATE helicontrol_warnings)
 
+# The test binaries' precompiled header (support/pch.hpp: Eigen, GoogleTest, nlohmann::json, the
+# controllers and the simulator), built once by helicontrol_test_pch and reused by every binary
+# whose flags are the same (test_environment, with its own Eigen macros, builds its own). It saves
+# the repeated parsing of those headers in each test file (docs/performance.md, "The test command
+# and CI"). Off: every test file parses what it includes, which checks that it includes what it uses.
+option(HELICONTROL_TEST_PCH "precompiled header for the test binaries" ON)
+if(HELICONTROL_TEST_PCH)
+  add_library(helicontrol_test_pch OBJECT support/pch.cpp)
+  target_link_libraries(helicontrol_test_pch PRIVATE helicontrol::helicontrol helicontrol_warnings GTest::gtest
+                        nlohmann_json::nlohmann_json)
+  target_compile_definitions(helicontrol_test_pch PRIVATE HELICONTROL_TEST_DATA_DIR="${HELICONTROL_TEST_DATA_DIR}"
+                             HELICONTROL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  target_include_directories(helicontrol_test_pch PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/src)
+  target_precompile_headers(helicontrol_test_pch PRIVATE support/pch.hpp)
+endif()
+
 function(helicontrol_add_test_binary name folder)
   set(label unit)
   if(ARGC GREATER 2)
@@ -30,6 +46,13 @@ function(helicontrol_add_test_binary name folder)
                              HELICONTROL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   # tests/ for the test support headers, src/ for the tools' headers (tests/tool).
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/src)
+  if(HELICONTROL_TEST_PCH)
+    if(name STREQUAL "test_environment")
+      target_precompile_headers(${name} PRIVATE support/pch.hpp)
+    else()
+      target_precompile_headers(${name} REUSE_FROM helicontrol_test_pch)
+    endif()
+  endif()
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS ${label})
 endfunction()
 
@@ -74,10 +97,12 @@ if(TARGET helicontrol_sim)
   target_link_libraries(test_benchmark PRIVATE helicontrol_sim Threads::Threads)
 endif()
 # The evaluation suite's guard on fresh seeds (docs/protocol.md, "Guard"): minutes, so opt-in
-# (ctest -L protocol), never in the default run.
+# (ctest -L protocol), never in the default run, and not built by default either:
+#   cmake --build build --target test_protocol && ctest --test-dir build -L protocol
 if(TARGET helicontrol_sim)
   helicontrol_add_test_binary(test_protocol protocol protocol)
   target_link_libraries(test_protocol PRIVATE helicontrol_sim Threads::Threads)
+  set_target_properties(test_protocol PROPERTIES EXCLUDE_FROM_ALL TRUE)
 endif()
 
 add_subdirectory(package)
