@@ -7,12 +7,21 @@ include(GoogleTest)
 # Each binary takes every .cpp of its folder.
 set(HELICONTROL_TEST_DATA_DIR ${CMAKE_CURRENT_SOURCE_DIR}/data)
 
+# The test files' optimisation, after the build type's (which stays that of the library, the tools
+# and the Python module they drive): -O1 compiles the template-heavy tests a quarter to a half
+# faster than Release's -O3, and the default tests fly for seconds only. Empty: the build type's.
+# IEEE arithmetic is the same at every level (no -ffast-math, no FMA contraction on the baseline
+# x86-64), so the tests see the numbers the tools and the records see; the records' bit-for-bit
+# tests (the Table I record, the Python package against heli-sim) check it.
+set(HELICONTROL_TEST_OPTIMIZATION "-O1" CACHE STRING "optimisation flag of the test files (empty: the build type's)")
+
 # Eigen's general solvers (eigenvalues, SVD, full-pivot LU), compiled once for every test binary
 # that uses them as an oracle (support/oracles.hpp): each fixed-size instantiation in a test file
 # would cost seconds of compile time.
 add_library(helicontrol_test_oracles STATIC support/oracles.cpp)
 target_include_directories(helicontrol_test_oracles PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(helicontrol_test_oracles PUBLIC Eigen3::Eigen PRIVATE helicontrol_warnings)
+target_compile_options(helicontrol_test_oracles PRIVATE ${HELICONTROL_TEST_OPTIMIZATION})
 
 # The test binaries' precompiled header (support/pch.hpp: Eigen, GoogleTest, nlohmann::json, the
 # controllers and the simulator), built once by helicontrol_test_pch and reused by every binary
@@ -27,6 +36,7 @@ if(HELICONTROL_TEST_PCH)
   target_compile_definitions(helicontrol_test_pch PRIVATE HELICONTROL_TEST_DATA_DIR="${HELICONTROL_TEST_DATA_DIR}"
                              HELICONTROL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   target_include_directories(helicontrol_test_pch PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/src)
+  target_compile_options(helicontrol_test_pch PRIVATE ${HELICONTROL_TEST_OPTIMIZATION})
   target_precompile_headers(helicontrol_test_pch PRIVATE support/pch.hpp)
 endif()
 
@@ -46,6 +56,7 @@ function(helicontrol_add_test_binary name folder)
                              HELICONTROL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   # tests/ for the test support headers, src/ for the tools' headers (tests/tool).
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/src)
+  target_compile_options(${name} PRIVATE ${HELICONTROL_TEST_OPTIMIZATION})
   if(HELICONTROL_TEST_PCH)
     if(name STREQUAL "test_environment")
       target_precompile_headers(${name} PRIVATE support/pch.hpp)
