@@ -29,6 +29,12 @@ target_compile_options(helicontrol_test_oracles PRIVATE ${HELICONTROL_TEST_OPTIM
 # the repeated parsing of those headers in each test file (docs/performance.md, "The test command
 # and CI"). Off: every test file parses what it includes, which checks that it includes what it uses.
 option(HELICONTROL_TEST_PCH "precompiled header for the test binaries" ON)
+# Unity builds of the test binaries: a binary's files compiled a few at a time as one translation
+# unit, so that the controllers, the simulator and GoogleTest are instantiated once per batch
+# instead of once per file (a third of the compile time of the same files one by one). The files
+# keep their helpers' names distinct within a folder for this. Off: one translation unit per file.
+option(HELICONTROL_TEST_UNITY "unity builds of the test binaries" ON)
+set(HELICONTROL_TEST_UNITY_BATCH 6 CACHE STRING "test files per unity translation unit")
 if(HELICONTROL_TEST_PCH)
   add_library(helicontrol_test_pch OBJECT support/pch.cpp)
   target_link_libraries(helicontrol_test_pch PRIVATE helicontrol::helicontrol helicontrol_warnings GTest::gtest
@@ -57,6 +63,9 @@ function(helicontrol_add_test_binary name folder)
   # tests/ for the test support headers, src/ for the tools' headers (tests/tool).
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/src)
   target_compile_options(${name} PRIVATE ${HELICONTROL_TEST_OPTIMIZATION})
+  if(HELICONTROL_TEST_UNITY)
+    set_target_properties(${name} PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE ${HELICONTROL_TEST_UNITY_BATCH})
+  endif()
   if(HELICONTROL_TEST_PCH)
     if(name STREQUAL "test_environment")
       target_precompile_headers(${name} PRIVATE support/pch.hpp)

@@ -53,8 +53,8 @@ FlightSummary fly(const DiEnmpcParameters<double>& params, const SimulationConfi
   return s;
 }
 
-const Reference<double> kHold = Reference<double>::hold(Vec3<double>(0, 0, -3.5));
-const auto kHoldFn = [](std::int64_t) { return kHold; };
+const Reference<double> kHoverHold = Reference<double>::hold(Vec3<double>(0, 0, -3.5));
+const auto kHoldFn = [](std::int64_t) { return kHoverHold; };
 
 TEST(DiEnmpcClosedLoop, HoldConvergesAndStaysWithinBoundsOnTheUncertainPlant) {
   for (std::uint64_t seed : {1u, 2u, 3u}) {
@@ -112,9 +112,9 @@ TEST(DiEnmpcClosedLoop, FloatControllerHoldsToo) {
   FloatAdapter adapter(DiEnmpcController<float>::create(DiEnmpcParameters<float>::paper_fixed()).value_or_throw());
   const auto config = uncertain_config(30, 0.5, 4);
   auto sim = Simulator<double>::create(config).value_or_throw();
-  const RunResult r = sim.run(adapter, kHoldFn, sim.trim_at(kHold).state);
+  const RunResult r = sim.run(adapter, kHoldFn, sim.trim_at(kHoverHold).state);
   EXPECT_FALSE(r.diverged);
-  EXPECT_LT((sim.final_state().head<3>() - kHold.position).norm(), 0.35);
+  EXPECT_LT((sim.final_state().head<3>() - kHoverHold.position).norm(), 0.35);
 }
 
 // ---- findings kept visible (docs/di_enmpc.md) --------------------------------------------------

@@ -15,14 +15,14 @@
 namespace helicontrol {
 namespace {
 
-const double kNaN = std::numeric_limits<double>::quiet_NaN();
+const double kQuietNaN = std::numeric_limits<double>::quiet_NaN();
 
 bool contains(const char* text, const char* part) { return std::string(text).find(part) != std::string::npos; }
 
 double value_of(const TimeScaleReport<double>& r, const char* name) {
   const auto* e = r.find(name);
   EXPECT_NE(e, nullptr) << name;
-  return e ? e->value : kNaN;
+  return e ? e->value : kQuietNaN;
 }
 
 TEST(TimeScale, PaperPresetRatiosAndWarnings) {
@@ -129,7 +129,7 @@ TEST(TimeScale, ErrorNonPositiveOrNonFinite) {
       {"eps_star = ", [](TimeScaleParams<double>& p, double v) { p.eps_star = v; }},
   };
   for (const auto& c : cases)
-    for (double bad : {0.0, -0.2, kNaN, HUGE_VAL}) {
+    for (double bad : {0.0, -0.2, kQuietNaN, HUGE_VAL}) {
       auto p = TimeScaleParams<double>::paper();
       c.set(p, bad);
       auto r = check_time_scales(p);
@@ -236,7 +236,7 @@ TEST(DiTimeConstants, Validation) {
   ASSERT_FALSE(a.ok());
   EXPECT_STREQ(a.error().message(), "E[1] = 0: must be > 0");
   Eigen::Matrix3d bad = Eigen::Matrix3d::Identity();
-  bad(2, 1) = kNaN;
+  bad(2, 1) = kQuietNaN;
   auto b = di_time_constants<double>(Eigen::Vector3d::Ones(), bad);
   ASSERT_FALSE(b.ok());
   EXPECT_STREQ(b.error().message(), "A_u(2,1) = nan: must be finite");

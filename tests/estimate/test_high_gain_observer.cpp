@@ -25,11 +25,11 @@ using test::near_inf;
 using P = HelicopterParameters<double>;
 using Gains = EhgoGains<double>;
 
-constexpr double kT = 1.0 / 250.0;  // sampling period (method.md §5.6)
+constexpr double kPeriod = 1.0 / 250.0;  // sampling period (method.md §5.6)
 constexpr int kSubsteps = 4;        // plant RK4 substeps per tick (method.md §3)
-const double kNaN = std::numeric_limits<double>::quiet_NaN();
+const double kQuietNaN = std::numeric_limits<double>::quiet_NaN();
 
-bool contains(const ConfigError& e, const std::string& s) {
+bool mentions(const ConfigError& e, const std::string& s) {
   return std::string(e.message()).find(s) != std::string::npos;
 }
 
@@ -63,21 +63,21 @@ template <typename S>
 TranslationalRun run_translational_discrete(const EhgoGains<S>& gains, const Vec3<double>& sigma, double duration) {
   const P p = P::nominal();
   const HelicopterParameters<S> ps = p.cast<S>();
-  auto obs = HighGainObserver<S>::create(gains, S(kT)).value_or_throw();
+  auto obs = HighGainObserver<S>::create(gains, S(kPeriod)).value_or_throw();
   const double psi = 0.3;
   Vec6<double> x = Vec6<double>::Zero();  // [p, v]
   x.tail<3>() << 0.2, -0.1, 0.05;
   EXPECT_EQ(obs.reset(x.tail<3>().cast<S>(), Vec3<S>::Zero()), ModelStatus::kOk);
   TranslationalRun run{sigma, {}, Vec3<double>::Zero()};
-  const int ticks = static_cast<int>(std::lround(duration / kT));
+  const int ticks = static_cast<int>(std::lround(duration / kPeriod));
   for (int k = 0; k < ticks; ++k) {
-    const double t = k * kT;
+    const double t = k * kPeriod;
     const Vec3<double> p_r(0.5 * std::sin(0.5 * t), 0.5 * std::cos(0.5 * t) - 0.5, -0.2 * std::sin(0.3 * t));
     const Vec3<double> v_r(0.25 * std::cos(0.5 * t), -0.25 * std::sin(0.5 * t), -0.06 * std::cos(0.3 * t));
     const Vec3<double> a_des = -1.0 * (x.head<3>() - p_r) - 2.0 * (x.tail<3>() - v_r);
     Vec3<double> u_t;
     EXPECT_EQ(invert_translational(p, psi, a_des, &u_t), ModelStatus::kOk);
-    // EHGO step with y_k and the input applied over [kT, (k+1)T) (method.md §5.2, one tick).
+    // EHGO step with y_k and the input applied over [kPeriod, (k+1)T) (method.md §5.2, one tick).
     EXPECT_EQ(obs.step(ps, x.tail<3>().cast<S>(), Vec3<S>::Zero(), Vec3<S>(S(0), S(0), S(psi)), u_t.cast<S>(),
                        Vec3<S>(S(0.8), S(0), S(0)), S(psi)),
               ModelStatus::kOk);
@@ -88,8 +88,8 @@ TranslationalRun run_translational_discrete(const EhgoGains<S>& gains, const Vec
       d << s.tail<3>(), F_T + sigma;
       return d;
     };
-    for (int i = 0; i < kSubsteps; ++i) x = rk4_step(f, t + i * kT / kSubsteps, x, kT / kSubsteps);
-    run.conv.add(t + kT, obs.sigma_chi_hat().template cast<double>() - sigma);
+    for (int i = 0; i < kSubsteps; ++i) x = rk4_step(f, t + i * kPeriod / kSubsteps, x, kPeriod / kSubsteps);
+    run.conv.add(t + kPeriod, obs.sigma_chi_hat().template cast<double>() - sigma);
   }
   run.final_error = obs.sigma_chi_hat().template cast<double>() - sigma;
   return run;
@@ -108,7 +108,7 @@ template <typename S>
 RotationalRun run_rotational_discrete(const EhgoGains<S>& gains, const Vec3<double>& sigma, double duration) {
   const P p = P::nominal();
   const HelicopterParameters<S> ps = p.cast<S>();
-  auto obs = HighGainObserver<S>::create(gains, S(kT)).value_or_throw();
+  auto obs = HighGainObserver<S>::create(gains, S(kPeriod)).value_or_throw();
   const double T_m = p.m * p.g;
   Vec3<double> eta(0.02, -0.01, 0.1), eta_dot(0.0, 0.05, -0.1);
   RotationalRun run;
@@ -119,9 +119,9 @@ RotationalRun run_rotational_discrete(const EhgoGains<S>& gains, const Vec3<doub
   Vec3<S> rates;
   measure_rates(&rates);
   EXPECT_EQ(obs.reset(Vec3<S>::Zero(), rates), ModelStatus::kOk);
-  const int ticks = static_cast<int>(std::lround(duration / kT));
+  const int ticks = static_cast<int>(std::lround(duration / kPeriod));
   for (int k = 0; k < ticks; ++k) {
-    const double t = k * kT;
+    const double t = k * kPeriod;
     const Vec3<double> w(0.7, 0.5, 0.3), a(0.1, 0.08, 0.3), ph(0.0, 1.0, 0.0);
     Vec3<double> r, rd, rdd;
     for (int i = 0; i < 3; ++i) {
@@ -146,11 +146,11 @@ RotationalRun run_rotational_discrete(const EhgoGains<S>& gains, const Vec3<doub
       return d;
     };
     RotationalState<double> Theta = make_rotational_state(eta, eta_dot);
-    for (int i = 0; i < kSubsteps; ++i) Theta = rk4_step(f, t + i * kT / kSubsteps, Theta, kT / kSubsteps);
+    for (int i = 0; i < kSubsteps; ++i) Theta = rk4_step(f, t + i * kPeriod / kSubsteps, Theta, kPeriod / kSubsteps);
     eta = euler_angles(Theta);
     eta_dot = euler_rates(Theta);
     run.max_rate = std::max(run.max_rate, eta_dot.lpNorm<Eigen::Infinity>());
-    run.conv.add(t + kT, obs.sigma_theta_hat().template cast<double>() - sigma);
+    run.conv.add(t + kPeriod, obs.sigma_theta_hat().template cast<double>() - sigma);
   }
   run.final_error = obs.sigma_theta_hat().template cast<double>() - sigma;
   return run;
@@ -213,7 +213,7 @@ TEST(HighGainObserverDiscrete, ErrorDynamicsMatchTheCompanionMatrix) {
   // One channel of (34) with F known exactly: [e, sigma_tilde]_{k+1} = M [e, sigma_tilde]_k with
   // M = [[1 - T h1/eps4, T], [-T h2/eps4^2, 1]], whose eigenvalues are 1 + (T/eps4) lambda_i.
   const Gains g = Gains::paper();
-  auto obs = HighGainObserver<double>::create(g, kT).value_or_throw();
+  auto obs = HighGainObserver<double>::create(g, kPeriod).value_or_throw();
   const P p = P::nominal();
   const Vec3<double> u_t(p.m * p.g, 0.0, 0.0);  // F_T = 0 at psi = 0
   ASSERT_EQ(obs.reset(Vec3<double>(0.1, 0.0, 0.0), Vec3<double>::Zero()), ModelStatus::kOk);
@@ -221,7 +221,7 @@ TEST(HighGainObserverDiscrete, ErrorDynamicsMatchTheCompanionMatrix) {
   Eigen::Vector2d z(-0.1, 0.0);  // [e, sigma_tilde] of channel x
   const double h1 = g.h1(0) / g.eps4, h2 = g.h2(0) / (g.eps4 * g.eps4);
   Eigen::Matrix2d M;
-  M << 1.0 - kT * h1, kT, -kT * h2, 1.0;
+  M << 1.0 - kPeriod * h1, kPeriod, -kPeriod * h2, 1.0;
   for (int k = 0; k < 50; ++k) {
     ASSERT_EQ(obs.step(p, Vec3<double>::Zero(), Vec3<double>::Zero(), Vec3<double>::Zero(), u_t,
                        Vec3<double>(0.795, 0.0, 0.0), 0.0),
@@ -233,7 +233,7 @@ TEST(HighGainObserverDiscrete, ErrorDynamicsMatchTheCompanionMatrix) {
   // The eigenvalues of M are 1 + (T/eps4) lambda_i (the stability rule of method.md §5.3).
   const Eigen::Vector2cd ev = M.eigenvalues();
   const double disc = std::sqrt(g.h1(0) * g.h1(0) - 4.0 * g.h2(0));
-  const double r = kT / g.eps4;
+  const double r = kPeriod / g.eps4;
   const double mu_a = 1.0 + r * (-g.h1(0) + disc) / 2.0, mu_b = 1.0 + r * (-g.h1(0) - disc) / 2.0;
   const double lo = std::min(ev(0).real(), ev(1).real()), hi = std::max(ev(0).real(), ev(1).real());
   EXPECT_NEAR(lo, mu_b, 1e-12);
@@ -255,9 +255,9 @@ Convergence run_translational_continuous(const Gains& gains, const Vec3<double>&
   x.segment<3>(3) << 0.1, 0.2, 0.0;
   x.tail<9>() = Cont::initial_state(x.segment<3>(0), x.segment<3>(3));
   Convergence conv;
-  const int ticks = static_cast<int>(std::lround(duration / kT));
+  const int ticks = static_cast<int>(std::lround(duration / kPeriod));
   for (int k = 0; k < ticks; ++k) {
-    const double t = k * kT;
+    const double t = k * kPeriod;
     const Vec3<double> a_des = -1.0 * (x.segment<3>(0) - Vec3<double>(0.0, 0.0, -1.0)) - 2.0 * x.segment<3>(3) +
                                Vec3<double>(0.3 * std::sin(t), 0.2 * std::cos(0.7 * t), 0.1 * std::sin(0.4 * t));
     Vec3<double> u_t;
@@ -273,8 +273,8 @@ Convergence run_translational_continuous(const Gains& gains, const Vec3<double>&
       EXPECT_EQ(st, ModelStatus::kOk);
       return d;
     };
-    for (int i = 0; i < kSubsteps; ++i) x = rk4_step(f, t + i * kT / kSubsteps, x, kT / kSubsteps);
-    conv.add(t + kT, Vec3<double>(x.tail<3>() - sigma));
+    for (int i = 0; i < kSubsteps; ++i) x = rk4_step(f, t + i * kPeriod / kSubsteps, x, kPeriod / kSubsteps);
+    conv.add(t + kPeriod, Vec3<double>(x.tail<3>() - sigma));
   }
   *final_error = x.tail<3>() - sigma;
   return conv;
@@ -290,9 +290,9 @@ Convergence run_rotational_continuous(const Gains& gains, const Vec3<double>& si
   x.segment<3>(3) << 0.0, 0.1, 0.2;
   x.tail<9>() = Cont::initial_state(x.segment<3>(0), x.segment<3>(3));
   Convergence conv;
-  const int ticks = static_cast<int>(std::lround(duration / kT));
+  const int ticks = static_cast<int>(std::lround(duration / kPeriod));
   for (int k = 0; k < ticks; ++k) {
-    const double t = k * kT;
+    const double t = k * kPeriod;
     const Vec3<double> eta = x.segment<3>(0), eta_dot = x.segment<3>(3);
     const Vec3<double> r(0.1 * std::sin(0.7 * t), 0.05 * std::sin(0.5 * t), 3.0 + 0.5 * std::sin(0.3 * t));
     Vec3<double> e = eta - r;
@@ -315,12 +315,12 @@ Convergence run_rotational_continuous(const Gains& gains, const Vec3<double>& si
       d.tail<9>() = obs.rotational_derivative(s.tail<9>(), s.segment<3>(0), F_R_hat);
       return d;
     };
-    for (int i = 0; i < kSubsteps; ++i) x = rk4_step(f, t + i * kT / kSubsteps, x, kT / kSubsteps);
+    for (int i = 0; i < kSubsteps; ++i) x = rk4_step(f, t + i * kPeriod / kSubsteps, x, kPeriod / kSubsteps);
     for (int i = 0; i < 3; ++i) {  // keep angles wrapped, as a sensor would report them
       x(i) = wrap_angle(x(i));
       x(6 + i) = wrap_angle(x(6 + i));
     }
-    conv.add(t + kT, Vec3<double>(x.tail<3>() - sigma));
+    conv.add(t + kPeriod, Vec3<double>(x.tail<3>() - sigma));
   }
   *final_error = x.tail<3>() - sigma;
   return conv;
@@ -362,10 +362,10 @@ TEST(HighGainObserverContinuous, NonFiniteArgumentsHoldTheState) {
   const Cont obs = Cont::create(Gains::paper()).value_or_throw();
   const Cont::GroupState x = Cont::initial_state(Vec3<double>(1, 2, 3), Vec3<double>(0.1, 0.2, 0.3));
   ModelStatus st = ModelStatus::kOk;
-  const auto d = obs.translational_derivative(x, Vec3<double>(kNaN, 0, 0), Vec3<double>::Zero(), &st);
+  const auto d = obs.translational_derivative(x, Vec3<double>(kQuietNaN, 0, 0), Vec3<double>::Zero(), &st);
   EXPECT_EQ(st, ModelStatus::kNonFinite);
   EXPECT_TRUE(d.isZero(0.0));
-  const auto d2 = obs.rotational_derivative(x, Vec3<double>::Zero(), Vec3<double>(0, kNaN, 0), &st);
+  const auto d2 = obs.rotational_derivative(x, Vec3<double>::Zero(), Vec3<double>(0, kQuietNaN, 0), &st);
   EXPECT_EQ(st, ModelStatus::kNonFinite);
   EXPECT_TRUE(d2.isZero(0.0));
   // At the measured point with F = 0 and sigma_hat = 0 the derivative is [rate, 0, 0].
@@ -400,9 +400,9 @@ TEST(EhgoGains, PaperPresetIsEq37WithMethodSaturationLevels) {
   EXPECT_EQ(g.saturation_policy, EhgoSaturationPolicy::kOutputsOnly);
   EXPECT_TRUE(g.validate().ok()) << g.validate().message();
   EXPECT_TRUE(g.validate_continuous().ok()) << g.validate_continuous().message();
-  EXPECT_TRUE(g.validate_discrete(kT).ok()) << g.validate_discrete(kT).message();
+  EXPECT_TRUE(g.validate_discrete(kPeriod).ok()) << g.validate_discrete(kPeriod).message();
   EXPECT_TRUE(Gains::binomial().validate_continuous().ok());
-  EXPECT_TRUE(Gains::binomial().validate_discrete(kT).ok());
+  EXPECT_TRUE(Gains::binomial().validate_discrete(kPeriod).ok());
   EXPECT_NEAR(Gains::binomial().h2(0), 3.0, 1e-15);  // (s + 1)^3
   EXPECT_NEAR(Gains::binomial().h3(0), 1.0, 1e-15);
 }
@@ -444,35 +444,35 @@ TEST(EhgoGains, HurwitzRefusalNamesChannelValueAndRule) {
   g.h2(1) = -0.1;
   const ConfigError e = g.validate();
   ASSERT_FALSE(e.ok());
-  EXPECT_TRUE(contains(e, "ehgo.h2[y] = -0.1")) << e.message();
-  EXPECT_TRUE(contains(e, "Hurwitz")) << e.message();
-  EXPECT_FALSE(HighGainObserver<double>::create(g, kT).ok());
+  EXPECT_TRUE(mentions(e, "ehgo.h2[y] = -0.1")) << e.message();
+  EXPECT_TRUE(mentions(e, "Hurwitz")) << e.message();
+  EXPECT_FALSE(HighGainObserver<double>::create(g, kPeriod).ok());
   EXPECT_FALSE(Cont::create(g).ok());
 
   g = Gains::paper();
   g.h1(4) = 0.0;
-  EXPECT_TRUE(contains(g.validate(), "ehgo.h1[theta] = 0")) << g.validate().message();
+  EXPECT_TRUE(mentions(g.validate(), "ehgo.h1[theta] = 0")) << g.validate().message();
 
   g = Gains::paper();
   g.eps4 = 0.0;
-  EXPECT_TRUE(contains(g.validate(), "ehgo.eps4 = 0: must be > 0")) << g.validate().message();
+  EXPECT_TRUE(mentions(g.validate(), "ehgo.eps4 = 0: must be > 0")) << g.validate().message();
 
   g = Gains::paper();
   g.euler_rate_limit(2) = -20.0;
-  EXPECT_TRUE(contains(g.validate(), "ehgo.euler_rate_limit[2] = -20: must be > 0"));
+  EXPECT_TRUE(mentions(g.validate(), "ehgo.euler_rate_limit[2] = -20: must be > 0"));
 
   // Third-order Routh-Hurwitz: h3 < h1 h2; irrelevant to the discrete form.
   g = Gains::paper();
   g.h3(0) = 0.7;  // h1 h2 = 0.6
   const ConfigError ec = g.validate_continuous();
   ASSERT_FALSE(ec.ok());
-  EXPECT_TRUE(contains(ec, "ehgo.h3[x] = 0.7")) << ec.message();
-  EXPECT_TRUE(contains(ec, "h3 < h1 h2 = 0.6")) << ec.message();
+  EXPECT_TRUE(mentions(ec, "ehgo.h3[x] = 0.7")) << ec.message();
+  EXPECT_TRUE(mentions(ec, "h3 < h1 h2 = 0.6")) << ec.message();
   EXPECT_FALSE(Cont::create(g).ok());
-  EXPECT_TRUE(HighGainObserver<double>::create(g, kT).ok());
+  EXPECT_TRUE(HighGainObserver<double>::create(g, kPeriod).ok());
   g.h3(3) = -1.0;
   g.h3(0) = 0.1;
-  EXPECT_TRUE(contains(g.validate_continuous(), "ehgo.h3[phi] = -1")) << g.validate_continuous().message();
+  EXPECT_TRUE(mentions(g.validate_continuous(), "ehgo.h3[phi] = -1")) << g.validate_continuous().message();
 }
 
 TEST(EhgoGains, DiscreteInstabilityRefusedRealRoots) {
@@ -481,20 +481,20 @@ TEST(EhgoGains, DiscreteInstabilityRefusedRealRoots) {
   Gains g = Gains::paper();
   g.eps4 = 0.007;
   ASSERT_TRUE(g.validate().ok());
-  const ConfigError e = g.validate_discrete(kT);
+  const ConfigError e = g.validate_discrete(kPeriod);
   ASSERT_FALSE(e.ok());
-  EXPECT_TRUE(contains(e, "ehgo.eps4 = 0.007")) << e.message();
-  EXPECT_TRUE(contains(e, "channel phi")) << e.message();
-  EXPECT_TRUE(contains(e, "must be < 1")) << e.message();
-  EXPECT_FALSE(HighGainObserver<double>::create(g, kT).ok());
+  EXPECT_TRUE(mentions(e, "ehgo.eps4 = 0.007")) << e.message();
+  EXPECT_TRUE(mentions(e, "channel phi")) << e.message();
+  EXPECT_TRUE(mentions(e, "must be < 1")) << e.message();
+  EXPECT_FALSE(HighGainObserver<double>::create(g, kPeriod).ok());
   EXPECT_TRUE(Cont::create(g).ok());  // the continuous form has no sampling rule
   g.eps4 = 0.0081;
-  EXPECT_TRUE(g.validate_discrete(kT).ok()) << g.validate_discrete(kT).message();
+  EXPECT_TRUE(g.validate_discrete(kPeriod).ok()) << g.validate_discrete(kPeriod).message();
   // Translation alone fails below T/0.682 = 5.86 ms.
   g.eps4 = 0.005;
   g.h1.tail<3>().setConstant(1.0);
   g.h2.tail<3>().setConstant(0.2);
-  EXPECT_TRUE(contains(g.validate_discrete(kT), "channel x")) << g.validate_discrete(kT).message();
+  EXPECT_TRUE(mentions(g.validate_discrete(kPeriod), "channel x")) << g.validate_discrete(kPeriod).message();
   EXPECT_FALSE(g.validate_discrete(0.0).ok());
 }
 
@@ -503,19 +503,19 @@ TEST(EhgoGains, DiscreteInstabilityRefusedComplexRoots) {
   Gains g = Gains::binomial();
   g.h1.tail<3>().setConstant(3.0);
   g.h2.tail<3>().setConstant(3.0);
-  g.eps4 = kT / 0.99;
-  EXPECT_TRUE(g.validate_discrete(kT).ok()) << g.validate_discrete(kT).message();
-  g.eps4 = kT / 1.01;
-  const ConfigError e = g.validate_discrete(kT);
+  g.eps4 = kPeriod / 0.99;
+  EXPECT_TRUE(g.validate_discrete(kPeriod).ok()) << g.validate_discrete(kPeriod).message();
+  g.eps4 = kPeriod / 1.01;
+  const ConfigError e = g.validate_discrete(kPeriod);
   ASSERT_FALSE(e.ok());
-  EXPECT_TRUE(contains(e, "channel x")) << e.message();
-  EXPECT_TRUE(contains(e, "lambda = -1.5+0.866025i of s^2 + 3 s + 3)")) << e.message();
+  EXPECT_TRUE(mentions(e, "channel x")) << e.message();
+  EXPECT_TRUE(mentions(e, "lambda = -1.5+0.866025i of s^2 + 3 s + 3)")) << e.message();
 }
 
 // ---- discrete observer: reset, saturation, non-finite, domain -------------------------------------
 
 HighGainObserver<double> paper_observer(const Gains& g = Gains::paper()) {
-  return HighGainObserver<double>::create(g, kT).value_or_throw();
+  return HighGainObserver<double>::create(g, kPeriod).value_or_throw();
 }
 
 TEST(HighGainObserverDiscrete, ResetAndSaturatedOutputs) {
@@ -526,7 +526,7 @@ TEST(HighGainObserverDiscrete, ResetAndSaturatedOutputs) {
   EXPECT_TRUE(near_inf(obs.euler_rate_s(), Vec3<double>(4, -1, -20), 0.0));
   EXPECT_TRUE(obs.sigma_chi_hat().isZero(0.0));
   EXPECT_TRUE(obs.sigma_theta_hat().isZero(0.0));
-  EXPECT_EQ(obs.period(), kT);
+  EXPECT_EQ(obs.period(), kPeriod);
 }
 
 /// Feeds a measured roll rate ramping at sigma (rad/s^2) at zero attitude: with F_R(trim) ~ 0 the
@@ -538,7 +538,7 @@ Vec3<double> roll_sigma_after(const Gains& g, double sigma, double* sigma_s) {
   const Vec3<double> u_t(trim.T_m, 0, 0);
   obs.reset(Vec3<double>::Zero(), Vec3<double>::Zero());
   for (int k = 0; k < 1000; ++k) {
-    const Vec3<double> meas(sigma * k * kT, 0, 0);
+    const Vec3<double> meas(sigma * k * kPeriod, 0, 0);
     EXPECT_EQ(obs.step(p, Vec3<double>::Zero(), meas, Vec3<double>::Zero(), u_t, trim.u_r, 0.0), ModelStatus::kOk);
   }
   *sigma_s = obs.sigma_theta_s()(0);
@@ -584,27 +584,27 @@ TEST(HighGainObserverDiscrete, NonFiniteInputLeavesTheStateUntouched) {
 
   const double inf = std::numeric_limits<double>::infinity();
   auto bad = in;
-  bad.velocity(1) = kNaN;
+  bad.velocity(1) = kQuietNaN;
   EXPECT_EQ(obs.step(p, bad), ModelStatus::kNonFinite);
   bad = in;
   bad.euler_rate(2) = inf;
   EXPECT_EQ(obs.step(p, bad), ModelStatus::kNonFinite);
   bad = in;
-  bad.euler(0) = kNaN;
+  bad.euler(0) = kQuietNaN;
   EXPECT_EQ(obs.step(p, bad), ModelStatus::kNonFinite);
   bad = in;
-  bad.u_t(0) = kNaN;
+  bad.u_t(0) = kQuietNaN;
   EXPECT_EQ(obs.step(p, bad), ModelStatus::kNonFinite);
   bad = in;
   bad.u_r(1) = -inf;
   EXPECT_EQ(obs.step(p, bad), ModelStatus::kNonFinite);
   bad = in;
-  bad.psi = kNaN;
+  bad.psi = kQuietNaN;
   EXPECT_EQ(obs.step(p, bad), ModelStatus::kNonFinite);
   bad = in;
   bad.velocity(0) = 1e308;  // finite, but the update overflows
   EXPECT_EQ(obs.step(p, bad), ModelStatus::kNonFinite);
-  EXPECT_EQ(obs.reset(Vec3<double>(kNaN, 0, 0), Vec3<double>::Zero()), ModelStatus::kNonFinite);
+  EXPECT_EQ(obs.reset(Vec3<double>(kQuietNaN, 0, 0), Vec3<double>::Zero()), ModelStatus::kNonFinite);
   expect_same_state(obs, before);
   EXPECT_TRUE(all_finite(obs.velocity_s()) && all_finite(obs.sigma_theta_s()));
   // And it goes on from where it was.
@@ -640,14 +640,14 @@ TEST(HighGainObserverDiscrete, UpdateWithSuppliedAccelerationsIsTheStep) {
   }
   // A non-finite result leaves the state untouched; a refused F_R holds only the rotational channels.
   const auto before = b;
-  EXPECT_EQ(b.update(Vec3<double>(kNaN, 0, 0), in.euler_rate, Vec3<double>::Zero(), Vec3<double>::Zero(),
+  EXPECT_EQ(b.update(Vec3<double>(kQuietNaN, 0, 0), in.euler_rate, Vec3<double>::Zero(), Vec3<double>::Zero(),
                      ModelStatus::kOk),
             ModelStatus::kNonFinite);
   EXPECT_EQ(b.update(in.velocity, in.euler_rate, Vec3<double>::Zero(),
                      Vec3<double>(0, std::numeric_limits<double>::infinity(), 0), ModelStatus::kOk),
             ModelStatus::kNonFinite);  // a non-finite rotational channel
   expect_same_state(b, before);
-  EXPECT_EQ(b.update(in.velocity, Vec3<double>(kNaN, 0, 0), Vec3<double>::Zero(), Vec3<double>::Zero(),
+  EXPECT_EQ(b.update(in.velocity, Vec3<double>(kQuietNaN, 0, 0), Vec3<double>::Zero(), Vec3<double>::Zero(),
                      ModelStatus::kAttitudeOutOfDomain),
             ModelStatus::kAttitudeOutOfDomain);
   EXPECT_TRUE(near_inf(b.euler_rate_hat(), before.euler_rate_hat(), 0.0));
@@ -715,7 +715,7 @@ TEST(MeasuredEulerRates, InvertsWAndRefusesPitchAtTheDomainEdge) {
   EXPECT_EQ(measured_euler_rates(p, Vec3<double>(0, -1.5, 0), Vec3<double>(1, 0, 0), &out),
             ModelStatus::kAttitudeOutOfDomain);
   EXPECT_TRUE(out.isZero(0.0));
-  EXPECT_EQ(measured_euler_rates(p, Vec3<double>(0, 0, 0), Vec3<double>(kNaN, 0, 0), &out), ModelStatus::kNonFinite);
+  EXPECT_EQ(measured_euler_rates(p, Vec3<double>(0, 0, 0), Vec3<double>(kQuietNaN, 0, 0), &out), ModelStatus::kNonFinite);
   EXPECT_TRUE(out.isZero(0.0));
 }
 

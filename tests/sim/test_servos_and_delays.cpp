@@ -16,7 +16,7 @@ namespace helicontrol {
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
-constexpr double kEps = std::numeric_limits<double>::epsilon();
+constexpr double kEpsilon = std::numeric_limits<double>::epsilon();
 
 /// A state at rest in calm air with the actuators at `act` (the body does not feed back into the
 /// actuator channel, so its motion does not matter to these checks).
@@ -114,7 +114,7 @@ TEST(Servos, WithoutLagARateLimitedActuatorMovesAtExactlyItsRateAndStopsOnTheCom
     plant.integrate(&x, u, Vec3<double>::Zero(), h, 1, &bits);
     const double expected = std::min(2.0 * n * h, 0.1005);  // x(t) = x0 + rate t until the target
     // Rounding only: each step adds h/6 (6 s) to x, a few ulps of 0.1 per step.
-    EXPECT_NEAR(x(PlantIndex::kActuator + 2), expected, 8 * n * kEps * 0.1) << n;
+    EXPECT_NEAR(x(PlantIndex::kActuator + 2), expected, 8 * n * kEpsilon * 0.1) << n;
     EXPECT_EQ((bits >> 2) & 1u, n <= 50 ? 1u : 0u) << n;  // on its limit in the steps before it arrives
     EXPECT_EQ(bits & ~4u, 0u);
   }
@@ -143,7 +143,7 @@ TEST(Servos, WithALagTheRateLimitsTheSlewThenTheLagTakesOver) {
     plant.integrate(&x, u, Vec3<double>::Zero(), h, 1);
     const double t = n * h, a = x(PlantIndex::kActuator + 2);
     if (t < t1 - h / 2) {
-      EXPECT_NEAR(a, rate * t, 8 * n * kEps * 0.5) << n;  // exactly the slew, to rounding
+      EXPECT_NEAR(a, rate * t, 8 * n * kEpsilon * 0.5) << n;  // exactly the slew, to rounding
     } else if (t > t1 + h / 2) {
       const double closed = 0.5003 - rate * tau * std::exp(-(t - t1) / tau);
       worst_tail = std::max(worst_tail, std::abs(a - closed));

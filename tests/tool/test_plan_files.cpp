@@ -19,7 +19,7 @@ const std::string kScenarioDir = std::string(HELICONTROL_SOURCE_DIR) + "/example
 const char* const kPlanExamples[] = {"survey_waypoints.json", "figure_eight_smooth.json", "helix_climb.json",
                                      "climb_descent.json",    "heading_changes.json",     "recorded_track.json"};
 
-std::string errors_of(const std::string& text, const std::string& folder = "") {
+std::string plan_errors_of(const std::string& text, const std::string& folder = "") {
   JsonErrors e;
   scenario_from_json(nlohmann::json::parse(text), &e, folder);
   return e.text();
@@ -123,28 +123,28 @@ TEST(PlanFiles, EveryNewKindWritesBackWhatItReads) {
 }
 
 TEST(PlanFiles, BadPlanKeysAreRefusedWithTheirPath) {
-  EXPECT_NE(errors_of(R"({"reference": {"waypoints": {"points": [{"position_m": [0, 0, -3]}, {"postion_m": [1, 0, -3]}]}}})")
+  EXPECT_NE(plan_errors_of(R"({"reference": {"waypoints": {"points": [{"position_m": [0, 0, -3]}, {"postion_m": [1, 0, -3]}]}}})")
                 .find("reference.waypoints.points[1].postion_m: unknown key"),
             std::string::npos);
-  EXPECT_NE(errors_of(R"({"reference": {"waypoints": {"points": [{"yaw_rad": 1}]}}})")
+  EXPECT_NE(plan_errors_of(R"({"reference": {"waypoints": {"points": [{"yaw_rad": 1}]}}})")
                 .find("reference.waypoints.points[0].position_m: is required"),
             std::string::npos);
-  EXPECT_NE(errors_of(R"({"reference": {"waypoints": {"max_speed_mps": 0}}})").find("reference.waypoints.max_speed_mps"),
+  EXPECT_NE(plan_errors_of(R"({"reference": {"waypoints": {"max_speed_mps": 0}}})").find("reference.waypoints.max_speed_mps"),
             std::string::npos);
-  EXPECT_NE(errors_of(R"({"reference": {"shape": {"kind": "square"}}})").find("reference.shape.kind: \"square\" is not one of"),
+  EXPECT_NE(plan_errors_of(R"({"reference": {"shape": {"kind": "square"}}})").find("reference.shape.kind: \"square\" is not one of"),
             std::string::npos);
-  EXPECT_NE(errors_of(R"({"reference": {"shape": {"omega_rad_s": 1, "speed_mps": 1}}})").find("reference.shape: has both"),
+  EXPECT_NE(plan_errors_of(R"({"reference": {"shape": {"omega_rad_s": 1, "speed_mps": 1}}})").find("reference.shape: has both"),
             std::string::npos);
-  EXPECT_NE(errors_of(R"({"reference": {"profile": "shape", "shape": {"ramp_s": 50, "omega_rad_s": 0.5}}})")
+  EXPECT_NE(plan_errors_of(R"({"reference": {"profile": "shape", "shape": {"ramp_s": 50, "omega_rad_s": 0.5}}})")
                 .find("reference.shape.ramp_s"),
             std::string::npos);
-  EXPECT_NE(errors_of(R"({"reference": {"polynomial": {"segments": [{"duration_s": 1, "coefficients": {"x": [1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11]}}]}}})")
+  EXPECT_NE(plan_errors_of(R"({"reference": {"polynomial": {"segments": [{"duration_s": 1, "coefficients": {"x": [1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11]}}]}}})")
                 .find("reference.polynomial.segments[0].coefficients.x: expected an array of 1 to 10 numbers"),
             std::string::npos);
-  EXPECT_NE(errors_of(R"({"reference": {"polynomial": {"segments": [{"duration_s": 1, "end": {}, "coefficients": {}}]}}})")
+  EXPECT_NE(plan_errors_of(R"({"reference": {"polynomial": {"segments": [{"duration_s": 1, "end": {}, "coefficients": {}}]}}})")
                 .find("has both"),
             std::string::npos);
-  EXPECT_NE(errors_of(R"({"reference": {"profile": "track"}})").find("reference.track.csv: is required"),
+  EXPECT_NE(plan_errors_of(R"({"reference": {"profile": "track"}})").find("reference.track.csv: is required"),
             std::string::npos);
 }
 
@@ -159,10 +159,10 @@ TEST(PlanFiles, TrackCsvIsReadRelativeToTheScenarioFileAndItsErrorsNameLineAndCo
     std::ofstream o(dir + "/bad_track.csv");
     o << "t,x,y,z,psi\n0,0,0,-3,0\n1,1,0,-3,abc\n";
   }
-  const std::string text = errors_of(R"({"reference": {"profile": "track", "track": {"csv": "bad_track.csv"}}})", dir);
+  const std::string text = plan_errors_of(R"({"reference": {"profile": "track", "track": {"csv": "bad_track.csv"}}})", dir);
   EXPECT_NE(text.find("reference.track.csv"), std::string::npos) << text;
   EXPECT_NE(text.find("bad_track.csv:3:5"), std::string::npos) << text;
-  const std::string missing = errors_of(R"({"reference": {"profile": "track", "track": {"csv": "nope.csv"}}})", dir);
+  const std::string missing = plan_errors_of(R"({"reference": {"profile": "track", "track": {"csv": "nope.csv"}}})", dir);
   EXPECT_NE(missing.find("cannot open"), std::string::npos) << missing;
 }
 

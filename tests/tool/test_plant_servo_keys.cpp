@@ -17,7 +17,7 @@ using helicontrol::Scenario;
 using namespace helicontrol::tool;
 
 /// The errors of reading `text`, joined.
-std::string errors_of(const std::string& text) {
+std::string plant_errors_of(const std::string& text) {
   JsonErrors e;
   scenario_from_json(nlohmann::json::parse(text), &e);
   return e.text();
@@ -97,7 +97,7 @@ TEST(PlantServoKeys, ThePresetSetsTheClassDefaultsAndKeysOverrideIt) {
 
 TEST(PlantServoKeys, EveryBadValueIsRefusedWithItsKeyPath) {
   const auto refused = [](const std::string& plant, const std::string& expected) {
-    const std::string e = errors_of(R"({"plant": )" + plant + "}");
+    const std::string e = plant_errors_of(R"({"plant": )" + plant + "}");
     EXPECT_NE(e.find(expected), std::string::npos) << plant << "\n  expected: " << expected << "\n  got: " << e;
   };
   refused(R"({"servo_preset": "fast"})", R"(plant.servo_preset: "fast" is not one of "ideal", "450-class")");
@@ -130,7 +130,7 @@ TEST(PlantServoKeys, EveryBadValueIsRefusedWithItsKeyPath) {
   refused(R"({"computation_delay_s": true})", "plant.computation_delay_s: expected a number, got a boolean");
   refused(R"({"actuator_rate": [0, 0, 0, 0]})", "plant.actuator_rate: unknown key");
   // All of a file's errors at once.
-  const std::string e = errors_of(R"({"plant": {"command_delay_ticks": 20, "actuator_quantum": [0, -1, 0, 0]}})");
+  const std::string e = plant_errors_of(R"({"plant": {"command_delay_ticks": 20, "actuator_quantum": [0, -1, 0, 0]}})");
   EXPECT_NE(e.find("plant.command_delay_ticks"), std::string::npos) << e;
   EXPECT_NE(e.find("plant.actuator_quantum[1]"), std::string::npos) << e;
   // A delay below a longer control period is accepted.

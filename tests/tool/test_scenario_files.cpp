@@ -13,12 +13,12 @@ namespace {
 using helicontrol::Scenario;
 using namespace helicontrol::tool;
 
-const std::string kScenarioDir = std::string(HELICONTROL_SOURCE_DIR) + "/examples/scenarios/";
+const std::string kScenarios = std::string(HELICONTROL_SOURCE_DIR) + "/examples/scenarios/";
 
 nlohmann::json parse(const char* text) { return nlohmann::json::parse(text); }
 
 /// The errors of reading `text`, joined.
-std::string errors_of(const char* text) {
+std::string scenario_errors_of(const char* text) {
   JsonErrors e;
   scenario_from_json(parse(text), &e);
   return e.text();
@@ -30,7 +30,7 @@ TEST(ScenarioFiles, ShippedFilesEqualTheBuiltInScenarios) {
                                       {"tuning.json", Scenario<double>::tuning()}}) {
     ScenarioFile f;
     JsonErrors e;
-    ASSERT_TRUE(load_scenario_file(kScenarioDir + file, &f, &e)) << e.text();
+    ASSERT_TRUE(load_scenario_file(kScenarios + file, &f, &e)) << e.text();
     ScenarioFile b;
     b.scenario = builtin;
     b.name = f.name;
@@ -43,7 +43,7 @@ TEST(ScenarioFiles, EveryExampleScenarioLoads) {
   for (const char* file : {"paper_benchmark.json", "tuning.json", "hover_gusty.json", "circle_analytic.json"}) {
     ScenarioFile f;
     JsonErrors e;
-    EXPECT_TRUE(load_scenario_file(kScenarioDir + file, &f, &e)) << file << ": " << e.text();
+    EXPECT_TRUE(load_scenario_file(kScenarios + file, &f, &e)) << file << ": " << e.text();
   }
 }
 
@@ -72,38 +72,38 @@ TEST(ScenarioFiles, BaseAndOverridesCompose) {
 }
 
 TEST(ScenarioFiles, UnknownKeysAreRefusedWithTheirPath) {
-  EXPECT_NE(errors_of(R"({"durration_s": 10})").find("durration_s: unknown key"), std::string::npos);
-  EXPECT_NE(errors_of(R"({"wind": {"gusts": [{"start_s": 1}, {"rise": 2}]}})").find("wind.gusts[1].rise: unknown key"),
+  EXPECT_NE(scenario_errors_of(R"({"durration_s": 10})").find("durration_s: unknown key"), std::string::npos);
+  EXPECT_NE(scenario_errors_of(R"({"wind": {"gusts": [{"start_s": 1}, {"rise": 2}]}})").find("wind.gusts[1].rise: unknown key"),
             std::string::npos);
-  EXPECT_NE(errors_of(R"({"sensors": {"euler": {"noise": [0, 0, 0]}}})").find("sensors.euler.noise: unknown key"),
+  EXPECT_NE(scenario_errors_of(R"({"sensors": {"euler": {"noise": [0, 0, 0]}}})").find("sensors.euler.noise: unknown key"),
             std::string::npos);
 }
 
 TEST(ScenarioFiles, WrongTypesAreRefusedWithTheirPath) {
-  EXPECT_NE(errors_of(R"({"duration_s": "long"})").find("duration_s: expected a number, got a string"),
+  EXPECT_NE(scenario_errors_of(R"({"duration_s": "long"})").find("duration_s: expected a number, got a string"),
             std::string::npos);
-  EXPECT_NE(errors_of(R"({"plant": {"actuator_tau_s": [0.1, 0.1]}})")
+  EXPECT_NE(scenario_errors_of(R"({"plant": {"actuator_tau_s": [0.1, 0.1]}})")
                 .find("plant.actuator_tau_s: expected an array of 4 numbers, got an array of 2"),
             std::string::npos);
-  EXPECT_NE(errors_of(R"({"seeds": [1, 2.5]})").find("seeds[1]: expected an integer, got a fractional number"),
+  EXPECT_NE(scenario_errors_of(R"({"seeds": [1, 2.5]})").find("seeds[1]: expected an integer, got a fractional number"),
             std::string::npos);
-  EXPECT_NE(errors_of(R"({"reference": {"profile": "square"}})").find("reference.profile: \"square\" is not one of"),
+  EXPECT_NE(scenario_errors_of(R"({"reference": {"profile": "square"}})").find("reference.profile: \"square\" is not one of"),
             std::string::npos);
-  EXPECT_NE(errors_of(R"({"plant": 3})").find("plant: expected an object, got a number"), std::string::npos);
+  EXPECT_NE(scenario_errors_of(R"({"plant": 3})").find("plant: expected an object, got a number"), std::string::npos);
 }
 
 TEST(ScenarioFiles, OutOfRangeValuesAreRefusedWithTheirPathAndRule) {
-  EXPECT_NE(errors_of(R"({"plant": {"mass_scale": -1}})").find("plant.mass_scale: -1: must lie in (0, 10)"),
+  EXPECT_NE(scenario_errors_of(R"({"plant": {"mass_scale": -1}})").find("plant.mass_scale: -1: must lie in (0, 10)"),
             std::string::npos);
-  EXPECT_NE(errors_of(R"({"wind": {"gusts": [{"rise_s": 0}]}})").find("wind.gusts[0].rise_s: 0: must be > 0"),
+  EXPECT_NE(scenario_errors_of(R"({"wind": {"gusts": [{"rise_s": 0}]}})").find("wind.gusts[0].rise_s: 0: must be > 0"),
             std::string::npos);
-  EXPECT_NE(errors_of(R"({"sensors": {"velocity": {"delay_ticks": 99}}})")
+  EXPECT_NE(scenario_errors_of(R"({"sensors": {"velocity": {"delay_ticks": 99}}})")
                 .find("sensors.velocity.delay_ticks: 99: must lie in [0, 8]"),
             std::string::npos);
-  EXPECT_NE(errors_of(R"({"reference": {"paper": {"circle_start_s": 50, "circle_end_s": 40}}})")
+  EXPECT_NE(scenario_errors_of(R"({"reference": {"paper": {"circle_start_s": 50, "circle_end_s": 40}}})")
                 .find("reference.paper.circle_end_s: must be >= circle_start_s"),
             std::string::npos);
-  EXPECT_NE(errors_of(R"({"seeds": []})").find("seeds: expected an array of 1 to 1000 integers"), std::string::npos);
+  EXPECT_NE(scenario_errors_of(R"({"seeds": []})").find("seeds: expected an array of 1 to 1000 integers"), std::string::npos);
 }
 
 TEST(ScenarioFiles, AllErrorsOfAFileAreReportedAtOnce) {
