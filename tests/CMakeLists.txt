@@ -8,9 +8,9 @@ include(GoogleTest)
 set(HELICONTROL_TEST_DATA_DIR ${CMAKE_CURRENT_SOURCE_DIR}/data)
 
 # The test files' optimisation, after the build type's (which stays that of the library, the tools
-# and the Python module they drive): -O1 compiles the template-heavy tests a quarter to a half
-# faster than Release's -O3, and the default tests fly for seconds only. Empty: the build type's.
-# IEEE arithmetic is the same at every level (no -ffast-math, no FMA contraction on the baseline
+# and the Python module they drive): -O1 takes an eighth of the build's CPU time off Release's -O3
+# (docs/performance/build_times.txt), and the default tests fly for seconds only. Empty: the build type's.
+# IEEE arithmetic is the same at every level (no fast-math style flags, no FMA contraction on the baseline
 # x86-64), so the tests see the numbers the tools and the records see; the records' bit-for-bit
 # tests (the Table I record, the Python package against heli-sim) check it.
 set(HELICONTROL_TEST_OPTIMIZATION "-O1" CACHE STRING "optimisation flag of the test files (empty: the build type's)")
@@ -31,7 +31,7 @@ target_compile_options(helicontrol_test_oracles PRIVATE ${HELICONTROL_TEST_OPTIM
 option(HELICONTROL_TEST_PCH "precompiled header for the test binaries" ON)
 # Unity builds of the test binaries: a binary's files compiled a few at a time as one translation
 # unit, so that the controllers, the simulator and GoogleTest are instantiated once per batch
-# instead of once per file (a third of the compile time of the same files one by one). The files
+# instead of once per file (the build's CPU time 929 s -> 674 s: docs/performance/build_times.txt). The files
 # keep their helpers' names distinct within a folder for this. Off: one translation unit per file.
 option(HELICONTROL_TEST_UNITY "unity builds of the test binaries" ON)
 set(HELICONTROL_TEST_UNITY_BATCH 6 CACHE STRING "test files per unity translation unit")

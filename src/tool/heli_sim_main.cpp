@@ -721,7 +721,6 @@ int cmd_verdict(const std::string& table1_path, const std::string& suite_path) {
   JsonFileError file_error;
   if (!load_json_file(table1_path, &t, &file_error, false)) return fail(file_error.message(table1_path));
   if (!load_json_file(suite_path, &s, &file_error, false)) return fail(file_error.message(suite_path));
-  const auto is_balanced = [](const std::string& id) { return id.size() > 9 && id.compare(id.size() - 9, 9, "/balanced") == 0; };
   if (!t.contains("comparisons") || !t["comparisons"].is_array()) return fail(table1_path + ": not a table1.json: needs \"comparisons\"");
   if (!s.contains("summary") || !s["summary"].contains("pairs")) return fail(suite_path + ": not a suite.json: needs \"summary\".\"pairs\"");
   const nlohmann::json& sum = s["summary"];
@@ -738,7 +737,7 @@ int cmd_verdict(const std::string& table1_path, const std::string& suite_path) {
   for (const nlohmann::json& c : sum["pairs"]) {
     const std::string pair = c["pair"].get<std::string>();
     const std::size_t vs = pair.find(" vs ");
-    if (vs == std::string::npos || !is_balanced(pair.substr(0, vs)) || !is_balanced(pair.substr(vs + 4))) continue;
+    if (vs == std::string::npos || !is_balanced_set(pair.substr(0, vs)) || !is_balanced_set(pair.substr(vs + 4))) continue;
     text += "    " + pair + ": " + counts(c);
     if (sum.contains("groups") && sum["groups"].size() > 1) {
       std::string parts;
@@ -752,7 +751,7 @@ int cmd_verdict(const std::string& table1_path, const std::string& suite_path) {
   text += "  on the Table I flight (" + table1_path + ", A - B over the seeds both fly, 95 % intervals):\n";
   for (const nlohmann::json& c : t["comparisons"]) {
     const std::string a = c["ours"].get<std::string>(), b = c["baseline"].get<std::string>();
-    if (!is_balanced(a) || !is_balanced(b)) continue;
+    if (!is_balanced_set(a) || !is_balanced_set(b)) continue;  // tool/suite_sets.hpp
     const nlohmann::json& p = c["paired"];
     const auto iv = [](const nlohmann::json& x, const char* f) {
       return x["n"].get<int>() < 2 ? std::string("-")

@@ -11,6 +11,11 @@
 
 namespace helicontrol::tool {
 
+/// Whether a set id ("CONTROLLER/PRESET") names a `balanced` preset, the protocol's headline.
+inline bool is_balanced_set(const std::string& id) {
+  return id.size() > 9 && id.compare(id.size() - 9, 9, "/balanced") == 0;
+}
+
 /// The ids ("CONTROLLER/PRESET") of `sets` that the suite's summary compares, in their order.
 inline std::vector<std::string> compared_suite_sets(const std::vector<std::string>& sets) {
   std::vector<std::string> compared;
@@ -18,8 +23,7 @@ inline std::vector<std::string> compared_suite_sets(const std::vector<std::strin
     const std::size_t slash = id.find('/');
     const ControllerId k = slash == std::string::npos ? nullptr : find_controller(id.substr(0, slash));
     const Preset* preset = k ? find_preset(k, id.substr(slash + 1)) : nullptr;
-    if ((id.size() > 9 && id.compare(id.size() - 9, 9, "/balanced") == 0) ||
-        (preset && preset->origin == "first principles"))
+    if (is_balanced_set(id) || (preset && preset->origin == "first principles"))
       compared.push_back(id);
   }
   return compared;
