@@ -553,7 +553,9 @@ int finish_suite(const std::string& out, nlohmann::json record) {
   std::vector<std::string> sets = record["sets"].get<std::vector<std::string>>();
   const std::vector<std::string> compared = compared_suite_sets(sets);  // tool/suite_sets.hpp
   record["summary"] = suite_summary(record["runs"], flights, sets, compared);
-  std::string md = "Protocol v" + std::to_string(record["protocol"].get<int>()) + " evaluation suite (docs/protocol.md). " +
+  const int version = record["protocol"].get<int>();
+  std::string md = (version > 0 ? "Protocol v" + std::to_string(version) : std::string("A folder of its own flights:")) +
+                   " evaluation suite (docs/protocol.md). " +
                    "Per flight and gain set: divergences of the seeds [95 % Clopper–Pearson], and over the seeds " +
                    "that fly the mean RMSe (paper's sum), effort E and time on a servo rate limit.\n\n";
   md += "| set |";
@@ -706,7 +708,7 @@ int cmd_suite(const std::string& protocol, const std::string& out, int threads, 
   nlohmann::json names = nlohmann::json::array(), ids = nlohmann::json::array();
   for (const ScenarioFile& f : flights) names.push_back(f.name);
   for (const ControllerSet& c : sets) ids.push_back(c.id());
-  nlohmann::json record = {{"protocol", kProtocolVersion}, {"flights", names}, {"sets", ids},
+  nlohmann::json record = {{"protocol", protocol_folder_version(protocol)}, {"flights", names}, {"sets", ids},
                            {"seeds_from", seeds_from},     {"shard", std::to_string(shard) + "/" + std::to_string(count)},
                            {"runs", runs}};
   return finish_suite(out, record);

@@ -78,6 +78,20 @@ inline bool load_protocol_flights(const std::string& dir, std::vector<ScenarioFi
   return true;
 }
 
+/// The protocol version a folder holds, read from its name: "examples/protocol/v3" (or ".../v3/")
+/// is 3. A folder of another name is a user's own set of flights: 0, and its records say so.
+inline int protocol_folder_version(const std::string& dir) {
+  std::string name = std::filesystem::path(dir).lexically_normal().filename().string();
+  if (name.empty()) name = std::filesystem::path(dir).lexically_normal().parent_path().filename().string();
+  if (name.size() < 2 || name.size() > 4 || name[0] != 'v') return 0;
+  int v = 0;
+  for (std::size_t i = 1; i < name.size(); ++i) {
+    if (name[i] < '0' || name[i] > '9') return 0;
+    v = 10 * v + (name[i] - '0');
+  }
+  return v;
+}
+
 inline std::vector<TrainingRun> training_runs(const std::vector<ScenarioFile>& flights) {
   std::vector<TrainingRun> runs;
   for (std::size_t f = 0; f < flights.size(); ++f)

@@ -285,6 +285,16 @@ TEST(ProtocolFlights, VersionThreeKeepsVersionOnesFlightsAndAddsTheHeldOutCorner
   EXPECT_EQ(corners.size(), 8u);
 }
 
+TEST(ProtocolFlights, AFoldersVersionIsItsName) {
+  // The records name the version of the folder they flew (docs/protocol.md, "Evaluation").
+  EXPECT_EQ(protocol_folder_version(kProtocol), 1);
+  EXPECT_EQ(protocol_folder_version("examples/protocol/v3"), 3);
+  EXPECT_EQ(protocol_folder_version("examples/protocol/v3/"), 3);
+  EXPECT_EQ(protocol_folder_version("v12"), 12);
+  for (const char* own : {"my-flights", "v", "v3a", "/tmp/flights/", "version3", "v12345"})
+    EXPECT_EQ(protocol_folder_version(own), 0) << own;
+}
+
 TEST(ProtocolTuning, EveryControllerStartsFromItsPaperGainsToldOneTick) {
   for (const char* name : {"di-enmpc", "enmpc", "dob-csmc"}) {  // the controllers version 1 tunes
     const ControllerId k = find_controller(name);
