@@ -44,4 +44,10 @@ if(HELICONTROL_BUILD_TESTS AND HELICONTROL_BUILD_TOOLS)
              WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
     set_tests_properties(python.${t} PROPERTIES LABELS unit ENVIRONMENT "${helicontrol_pytest_env}" TIMEOUT 300)
   endforeach()
+  # Opt-in (ctest -L search; needs python3-cmaes): protocol v3's search record replayed, its
+  # first generations and known presets flown again and matched bit for bit (docs/protocol.md).
+  add_test(NAME protocol_v3.replay
+           COMMAND ${HELICONTROL_PYTHON} ${PROJECT_SOURCE_DIR}/scripts/protocol_v3.py verify --generations 2
+           WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+  set_tests_properties(protocol_v3.replay PROPERTIES LABELS search ENVIRONMENT "${helicontrol_pytest_env}" TIMEOUT 600)
 endif()

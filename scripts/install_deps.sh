@@ -6,7 +6,7 @@ set -euo pipefail
 
 # --python: the Python package's packages (docs/python.md), for Debian's /usr/bin/python3.
 python_packages=(pybind11-dev python3-dev python3-numpy python3-distributed python3-tqdm python3-hypothesis
-                 python3-pytest python3-matplotlib python3-pandas)
+                 python3-pytest python3-matplotlib python3-pandas python3-cmaes)
 extra=()
 for a in "$@"; do
   if [ "$a" = --python ]; then extra+=("${python_packages[@]}"); else extra+=("$a"); fi

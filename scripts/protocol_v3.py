@@ -4,6 +4,7 @@
     protocol_v3.py search [--budget B] [--entries E ...] [--scheduler ADDRESS | --workers N]
     protocol_v3.py status            the convergence rule, entry by entry and run by run
     protocol_v3.py select            the presets, fronts and bounds from the archives: search.json
+    protocol_v3.py verify [--entry E --run R --generations G]   a run's first generations flown again
 
 Every entry's runs (five weights with search seed 1, w = 0.1 also with seed 2) are CMA-ES with
 IPOP restarts from Debian's python3-cmaes, in the normalised log box of the entry's searched knobs.
@@ -422,6 +423,60 @@ def select(args):
     print("wrote %s" % os.path.join(OUT, "search.json"))
 
 
+def verify(args):
+    """Flies the first generations of one archived run again, and the entry's known presets, and
+    compares every objective part with the archive bit for bit (ctest -L search,
+    protocol_v3.replay): the record was made by this code, and the search asks what it asked."""
+    space = Space(args.entry)
+    archive = read_archive(args.entry)
+    if not archive:
+        raise SystemExit("%s: no archive at %s" % (args.entry, archive_path(args.entry)))
+    by_name = {run_name(w, seed): (w, seed) for w, seed in RUNS}
+    if args.run not in by_name:
+        raise SystemExit("--run %s: not a run of the protocol (%s)" % (args.run, ", ".join(by_name)))
+    runs = hc.training_runs(PROTOCOL)
+
+    def fly(spec):
+        if spec is None:
+            return {"t": 0.0, "e": 0.0, "p": 0.0, "d": 0, "x": 1}
+        scores = _core.fly_runs(runs, spec, args.threads)
+        return parts_line(hc.protocol_objective(runs, scores, 0.0), scores)
+
+    keys = ("t", "e", "p", "d", "x")
+    mismatches = []
+    checked = 0
+    for k in (a for a in archive if a["run"] == "known"):
+        fresh = fly(spec_or_refused(space, preset=k["preset"]))
+        checked += 1
+        if any(fresh[key] != k[key] for key in keys):
+            mismatches.append("known preset %s: archived %s, flown %s" % (k["preset"], [k[x] for x in keys], [fresh[x] for x in keys]))
+    lines = [a for a in archive if a["run"] == args.run]
+    r = Run(space, *by_name[args.run])
+    i = 0
+    for _ in range(args.generations):
+        zs = r.ask()
+        gen = lines[i:i + len(zs)]
+        if len(gen) < len(zs):
+            raise SystemExit("%s %s: the archive holds fewer than %d generations" % (args.entry, args.run, args.generations))
+        parts = []
+        for z, a in zip(zs, gen):
+            if a["zh"] != point_hash(z) or a["r"] != r.restart or a["g"] != r.generation:
+                mismatches.append("evaluation %d: the search asks another point than the archive's" % r.evaluations)
+            fresh = fly(spec_or_refused(space, z))
+            checked += 1
+            if any(fresh[key] != a[key] for key in keys):
+                mismatches.append("evaluation %d (restart %d, generation %d): archived %s, flown %s" %
+                                  (i + len(parts), a["r"], a["g"], [a[x] for x in keys], [fresh[x] for x in keys]))
+            parts.append(fresh)
+        r.tell(zs, parts)
+        i += len(zs)
+    for m in mismatches:
+        print("MISMATCH " + m)
+    print("%s %s: %d evaluations flown again (the known presets and %d generations), %d mismatches" %
+          (args.entry, args.run, checked, args.generations, len(mismatches)))
+    sys.exit(1 if mismatches else 0)
+
+
 def main():
     global OUT
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -434,9 +489,15 @@ def main():
         if name == "search":
             p.add_argument("--scheduler", help="address of a Dask scheduler (default: a LocalCluster here)")
             p.add_argument("--workers", type=int, default=None, help="LocalCluster workers (default: the cores)")
+    p = sub.add_parser("verify", help="fly an archived run's first generations again and compare bit for bit")
+    p.add_argument("--entry", default="di-enmpc", choices=list(ENTRIES))
+    p.add_argument("--run", default="w0.1-s1", help="the run (default w0.1-s1)")
+    p.add_argument("--generations", type=int, default=2, help="generations flown again (default 2)")
+    p.add_argument("--threads", type=int, default=os.cpu_count() or 1)
+    p.add_argument("--out", default=OUT, help="the record's folder (default %s)" % OUT)
     args = ap.parse_args()
     OUT = args.out
-    {"search": search, "status": status, "select": select}[args.command](args)
+    {"search": search, "status": status, "select": select, "verify": verify}[args.command](args)
 
 
 if __name__ == "__main__":
