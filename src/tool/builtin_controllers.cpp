@@ -86,6 +86,9 @@ ControllerEntry di_enmpc_entry() {
   // paper-fixed, the corner-plant tuning from refined (docs/robustness.md, "Robust tuning").
   e.tuning_start = {"paper-fixed", "paper_fixed", "DiEnmpcParameters<S>::paper_fixed()", ""};
   e.robust_start = {"refined", "refined", "refined_di_enmpc_parameters<S>()", "helicontrol/control/refined_presets.hpp"};
+  // Protocol v3's entry with the servo in the inversion starts from its grid's preset (docs/protocol.md).
+  e.other_starts = {{"servo-tuned", "servo_tuned", "servo_tuned_di_enmpc_parameters<S>()",
+                     "helicontrol/control/servo_presets.hpp"}};
   // The input box, and the attitude references' limits in force (the tilt refinement may lower them).
   e.limits = [](const ControllerParameters& c) {
     const P& p = c.as<P>();

@@ -180,6 +180,9 @@ struct ControllerEntry {
   std::vector<Knob> knobs;
   TuningStart tuning_start;  ///< the single-flight tuning (tuned_presets.hpp)
   TuningStart robust_start;  ///< the corner-plant tuning (robust_presets.hpp)
+  /// The other presets a search starts from (protocol version 3's labelled entries: docs/protocol.md,
+  /// "What is compared"), spelt for its generated header (tool/protocol_v3.hpp).
+  std::vector<TuningStart> other_starts;
   /// The first benchmark protocol whose tuning takes this controller (docs/protocol.md): 0, the
   /// first protocol (`heli-sim tune`: the tuned and robust presets); 1, version 1 (`heli-sim
   /// fronts` tunes every entry with at most 1); the cascaded PID joins with version 3.
@@ -344,6 +347,15 @@ inline std::vector<std::string> all_preset_names(ControllerId kind) {
   std::vector<std::string> v = preset_names(kind);
   for (const std::string& n : robustness_preset_names(kind)) v.push_back(n);
   return v;
+}
+
+/// The start named `preset` among the controller's tuning, robust and other starts; null if none.
+inline const TuningStart* find_tuning_start(ControllerId kind, const std::string& preset) {
+  if (kind->tuning_start.preset == preset) return &kind->tuning_start;
+  if (kind->robust_start.preset == preset) return &kind->robust_start;
+  for (const TuningStart& s : kind->other_starts)
+    if (s.preset == preset) return &s;
+  return nullptr;
 }
 
 inline const Preset* find_preset(ControllerId kind, const std::string& preset) {

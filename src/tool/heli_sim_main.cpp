@@ -22,6 +22,8 @@
 //                    (the training flights on all 16 corners of the box: divergences, main effects)
 //   heli-sim objective --set CONTROLLER/PRESET... [--weight W] [--repeat N] [--protocol DIR] [--threads N]
 //                    (the protocol's objective J and its parts at a preset, and its cost)
+//   heli-sim presets [--search FILE] [--write-header FILE]
+//                    (protocol v3's presets from its search record; refused until every search converged)
 //   heli-sim margins --out DIR [--scenario FILE] [--set CONTROLLER/PRESET]... [--seeds N...]
 //                    [--latency-ticks N|matched] [--sweeps LIST] [--threads N] [--no-plots]
 //
@@ -48,6 +50,7 @@
 #include "tool/margins.hpp"
 #include "tool/plan_report.hpp"
 #include "tool/protocol.hpp"
+#include "tool/protocol_v3.hpp"
 #include "tool/run.hpp"
 #include "tool/suite.hpp"
 #include "tool/suite_sets.hpp"
@@ -714,6 +717,29 @@ int cmd_suite(const std::string& protocol, const std::string& out, int threads, 
   return finish_suite(out, record);
 }
 
+/// Protocol version 3's presets from its search record (docs/protocol.md, "Tuning, version 3"):
+/// prints them and, with a header path, writes the header the controller table registers. Refuses
+/// a record whose searches have not all met the convergence rule.
+int cmd_presets(const std::string& search_path, const std::string& header, const std::string& command) {
+  nlohmann::json record;
+  JsonFileError file_error;
+  if (!load_json_file(search_path, &record, &file_error, false)) return fail(file_error.message(search_path));
+  std::vector<V3Preset> presets;
+  std::string error;
+  if (!v3_presets_of(record, &presets, &error)) return fail(search_path + ": " + error);
+  if (!header.empty() && !check_output_file(header, &error)) return fail(error);
+  std::string text = "| entry | preset | w | J | tracking | effort | penalty | diverged runs | from |\n|---|---|---|---|---|---|---|---|---|\n";
+  for (const V3Preset& p : presets)
+    text += "| " + p.entry + " | " + p.name + " | " + fmt("%g", p.weight) + " | " + fmt("%.4f", p.J) + " | " +
+            fmt("%.4f", p.tracking) + " | " + fmt("%.4f", p.effort) + " | " + fmt("%.4f", p.penalty) + " | " +
+            fmt("%.0f", p.diverged) + " | " + p.from + " |\n";
+  if (!header.empty()) {
+    if (!write_file(header, [&](std::ostream& o) { write_v3_header(o, presets, command); }, &error)) return fail(error);
+    text += "wrote " + header + "\n";
+  }
+  return print_output(text);
+}
+
 /// The verdict in a few lines (the main job's last output, docs/results.md): per pair of `balanced`
 /// presets the outcomes of the protocol's rule over the suite's flights (and over its groups, where
 /// it has held-out plants), then on the Table I flight the paired RMSe and effort differences with
@@ -1121,6 +1147,11 @@ int heli_sim_main(int argc, char** argv) {
   verdict->add_option("--table1", verdict_table1, "the Table I record (default: out/table1/table1.json)");
   verdict->add_option("--suite", verdict_suite, "the suite record (default: docs/results/suite.json)");
 
+  std::string presets_search = "docs/results/v3/search.json", presets_header;
+  CLI::App* presets_cmd = app.add_subcommand("presets", "protocol v3's presets from its search record (docs/protocol.md)");
+  presets_cmd->add_option("--search", presets_search, "the search record (default: docs/results/v3/search.json)");
+  presets_cmd->add_option("--write-header", presets_header, "write the presets header there");
+
   bool markdown = false;
   CLI::App* knobs_cmd = app.add_subcommand("knobs", "print every controller's knobs: ranges and what they set");
   knobs_cmd->add_flag("--markdown", markdown, "as the Markdown table of docs/results.md");
@@ -1152,6 +1183,10 @@ int heli_sim_main(int argc, char** argv) {
       return cmd_margins(scenario, margins_out, margin_sets, margin_seeds, margins_latency, margins_sweeps, threads,
                          !no_plots);
     if (*verdict) return cmd_verdict(verdict_table1, verdict_suite);
+    if (*presets_cmd)
+      return cmd_presets(presets_search, presets_header,
+                         "heli-sim presets --search " + presets_search +
+                             (presets_header.empty() ? std::string() : " --write-header " + presets_header));
     if (*scen) return cmd_scenario(name);
     if (*knobs_cmd) return cmd_knobs(markdown);
     if (*corners) return cmd_corners(corners_protocol, corner_sets, corners_latency, threads, corners_gains, corners_out);

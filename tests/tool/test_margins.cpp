@@ -38,7 +38,9 @@ TEST(MarginGrid, TheLagSweepScalesTheLagsAndKeepsTheToldServoModel) {
   bool nominal = false;
   for (std::size_t i = 0; i < l.size(); ++i) {
     nominal = nominal || l[i].x == 1.0;
-    if (i > 0) EXPECT_GT(l[i].x, l[i - 1].x);
+    if (i > 0) {
+      EXPECT_GT(l[i].x, l[i - 1].x);
+    }
   }
   EXPECT_TRUE(nominal);
   std::string error;
