@@ -43,6 +43,11 @@ SIGMA0 = 0.3
 LATENCY = {"latency_ticks": 1, "latency_servo_tau_s": [0.05] * 4}
 REFUSED_J = 1000.0
 
+# Knobs the protocol fixes, never searched (docs/protocol.md, "Tuning, version 3", search space):
+# DI-ENMPC's servo model in its inversion must equal the servo lags the controller is told, and the
+# protocol tells every controller the class's lags (LATENCY).
+FIXED_BY_PROTOCOL = {"servo_inversion_tau"}
+
 # name: (controller, start preset, label); docs/protocol.md, "Entries of version 3".
 ENTRIES = {
     "di-enmpc": ("di-enmpc", "paper-fixed", "DI-ENMPC as printed"),
@@ -62,14 +67,15 @@ def run_name(w, seed):
 
 class Space:
     """An entry's searched knobs (the start's knobs; a refinement knob only when the start has it
-    on) and the map z in [0, 1]^n <-> knob values lo (hi / lo)^z."""
+    on; none the protocol fixes) and the map z in [0, 1]^n <-> knob values lo (hi / lo)^z."""
 
     def __init__(self, entry):
         self.entry = entry
         self.controller, self.preset, self.label = ENTRIES[entry]
         start = hc.controller(self.controller, self.preset, **LATENCY).knobs()
         table = hc.knobs(self.controller)
-        self.keys = [k for k in sorted(table) if not table[k]["refinement"] or start[k] > 0]
+        self.keys = [k for k in sorted(table)
+                     if (not table[k]["refinement"] or start[k] > 0) and k not in FIXED_BY_PROTOCOL]
         self.lo = np.array([table[k]["lo"] for k in self.keys], dtype=float)
         self.hi = np.array([table[k]["hi"] for k in self.keys], dtype=float)
         self.start = {k: start[k] for k in self.keys}
@@ -100,7 +106,7 @@ class Space:
         out = []
         for p in hc.presets(self.controller):
             v = hc.controller(self.controller, p, **LATENCY).knobs()
-            keys = [k for k in sorted(table) if not table[k]["refinement"] or v[k] > 0]
+            keys = [k for k in sorted(table) if (not table[k]["refinement"] or v[k] > 0) and k not in FIXED_BY_PROTOCOL]
             if keys == self.keys:
                 out.append(p)
         return out

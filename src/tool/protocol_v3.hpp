@@ -37,6 +37,17 @@ inline std::string v3_preset_function(const V3Preset& p) {
   return s + p.controller->cpp_function;
 }
 
+/// The knobs an entry searches from `start` (docs/protocol.md, "Tuning, version 3", search space):
+/// the start's searched knobs but those the protocol fixes. DI-ENMPC's servo model in its inversion,
+/// servo_inversion_tau, must equal the servo lags the controller is told, and the protocol tells
+/// every controller the class's lags; scripts/protocol_v3.py's FIXED_BY_PROTOCOL is the same set.
+inline std::vector<Knob> v3_searched_knobs(const ControllerParameters& start) {
+  std::vector<Knob> ks;
+  for (const Knob& k : search_knobs(start))
+    if (std::string(k.key) != "servo_inversion_tau") ks.push_back(k);
+  return ks;
+}
+
 /// Reads a version 3 search record into its presets, refusing (false, `error` saying which entry
 /// and why) a record that is not version 3's, names a controller, start or knob the table does
 /// not have, does not set exactly the start's searched knobs, or has an entry whose convergence
@@ -64,7 +75,7 @@ inline bool v3_presets_of(const nlohmann::json& record, std::vector<V3Preset>* o
                                              ": no preset of an unconverged search ships (scripts/protocol_v3.py status)");
     ControllerParameters start_params;
     if (!preset_parameters(k, start_name, &start_params)) return refuse(at + ".start", "\"" + start_name + "\" has no parameters");
-    const std::vector<Knob> searched = search_knobs(start_params);
+    const std::vector<Knob> searched = v3_searched_knobs(start_params);
     if (!e.contains("presets") || !e["presets"].is_object() || e["presets"].empty())
       return refuse(at + ".presets", "must name the entry's presets");
     for (const auto& [name, p] : e["presets"].items()) {

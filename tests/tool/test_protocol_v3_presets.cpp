@@ -25,7 +25,7 @@ nlohmann::json servo_record() {
   ControllerParameters start;
   EXPECT_TRUE(preset_parameters(k, "servo-tuned", &start));
   nlohmann::json knobs = nlohmann::json::object();
-  for (const Knob& kn : search_knobs(start)) knobs[kn.key] = std::min(kn.get(start) * 1.1, kn.hi);
+  for (const Knob& kn : v3_searched_knobs(start)) knobs[kn.key] = std::min(kn.get(start) * 1.1, kn.hi);
   nlohmann::json preset = {{"weight", 0.1}, {"J", 0.5},    {"tracking", 0.4},
                            {"effort", 1.0}, {"penalty", 0.0}, {"diverged", 0},
                            {"from", "w0.1-s1 evaluation 7"}, {"knobs", knobs}, {"on_bound", nlohmann::json::array()}};
@@ -96,8 +96,13 @@ TEST(ProtocolV3Presets, ARecordIsRefusedUntilItsSearchConvergedAndSaysWhere) {
 
   r = servo_record();  // the start's searched knobs, all of them and no other
   r["entries"]["di-enmpc-servo"]["presets"]["servo-balanced"]["knobs"].erase("eps_t");
-  EXPECT_NE(refusal(r).find("knobs: sets 11 knobs; the start servo-tuned searches 12"), std::string::npos) << refusal(r);
+  EXPECT_NE(refusal(r).find("knobs: sets 10 knobs; the start servo-tuned searches 11"), std::string::npos) << refusal(r);
   r["entries"]["di-enmpc-servo"]["presets"]["servo-balanced"]["knobs"]["governor_speed"] = 1.0;
+  EXPECT_NE(refusal(r).find("has no value for the searched knob eps_t"), std::string::npos) << refusal(r);
+
+  r = servo_record();  // the servo model is the protocol's (the lags every controller is told), never searched
+  r["entries"]["di-enmpc-servo"]["presets"]["servo-balanced"]["knobs"].erase("eps_t");
+  r["entries"]["di-enmpc-servo"]["presets"]["servo-balanced"]["knobs"]["servo_inversion_tau"] = 0.05;
   EXPECT_NE(refusal(r).find("has no value for the searched knob eps_t"), std::string::npos) << refusal(r);
 
   r = servo_record();
