@@ -124,7 +124,8 @@ inline ControllerParameters v3_preset_parameters(const V3Preset& p) {
   return c;
 }
 
-/// The header of version 3's presets: per preset a function `v3_<name>_<controller>_parameters<S>()`.
+/// The header of version 3's presets: per preset a function `v3_<name>_<controller>_parameters<S>()`,
+/// and per parameter type the list `v3_<controller>_parameters_presets<S>()` of {name, function}.
 inline void write_v3_header(std::ostream& o, const std::vector<V3Preset>& presets, const std::string& command) {
   o << "// The presets of benchmark protocol version 3 (docs/protocol.md, \"Tuning, version 3\"): each\n"
        "// entry's archive minimum at the effort weights w = 0, 0.03, 0.1, 0.3, 1 (\"balanced\" is w = 0.1),\n"
@@ -135,6 +136,7 @@ inline void write_v3_header(std::ostream& o, const std::vector<V3Preset>& preset
     for (const std::string& h : {p.controller->cpp_header, p.start->header})
       if (!h.empty() && std::find(headers.begin(), headers.end(), h) == headers.end()) headers.push_back(h);
   std::sort(headers.begin(), headers.end());
+  o << "#include <array>\n#include <utility>\n\n";
   for (const std::string& h : headers) o << "#include \"" << h << "\"\n";
   o << "\nnamespace helicontrol {\n";
   char line[512];
@@ -150,6 +152,23 @@ inline void write_v3_header(std::ostream& o, const std::vector<V3Preset>& preset
       o << "  " << line << "\n";
     }
     o << "  return p;\n}\n";
+  }
+  // Per parameter type, the list of its presets in the record's order: what the controller table
+  // registers (tool/builtin_controllers.cpp), so that it names no preset by hand.
+  std::vector<ControllerId> types;
+  for (const V3Preset& p : presets)
+    if (std::find(types.begin(), types.end(), p.controller) == types.end()) types.push_back(p.controller);
+  for (ControllerId k : types) {
+    std::size_t n = 0;
+    for (const V3Preset& p : presets) n += p.controller == k;
+    const std::string type = k->cpp_type + "<S>";
+    o << "\n/// Every preset above of " << k->cpp_type << ": its name in the controller table and its function.\n"
+      << "template <typename S> const std::array<std::pair<const char*, " << type << " (*)()>, " << n << ">& v3_"
+      << k->cpp_function << "_presets() {\n  static const std::array<std::pair<const char*, " << type << " (*)()>, " << n
+      << "> list = {{\n";
+    for (const V3Preset& p : presets)
+      if (p.controller == k) o << "      {\"" << p.name << "\", &" << v3_preset_function(p) << "<S>},\n";
+    o << "  }};\n  return list;\n}\n";
   }
   o << "\n}  // namespace helicontrol\n";
 }

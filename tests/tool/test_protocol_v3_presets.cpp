@@ -64,6 +64,12 @@ TEST(ProtocolV3Presets, TheHeaderSpellsTheRecordsGainSetExactly) {
                    "  DiEnmpcParameters<S> p = servo_tuned_di_enmpc_parameters<S>();\n  p.latency_ticks = 1;\n"),
             std::string::npos)
       << h;
+  // The list the controller table registers: the preset's name and its function.
+  EXPECT_NE(h.find("v3_di_enmpc_parameters_presets() {\n  static const std::array<std::pair<const char*, "
+                   "DiEnmpcParameters<S> (*)()>, 1> list = {{\n      {\"servo-balanced\", "
+                   "&v3_servo_balanced_di_enmpc_parameters<S>},\n  }};"),
+            std::string::npos)
+      << h;
   // Every knob's assignment carries the record's value to the last bit (%.17g reads back exactly).
   for (const auto& [knob, x] : p.knobs) {
     char want[512];
