@@ -59,6 +59,20 @@ ENTRIES = {
 }
 
 
+# The archive names a known point by its preset's name when it was evaluated. Version 1's presets,
+# evaluated before version 3's shipped, were "balanced" and "front-*"; once version 3's presets
+# take those names, version 1's are "v1-balanced" and "v1-front-*" (docs/protocol.md, "Selection
+# from the archive").
+V1_NAMES = {"balanced", "front-0", "front-0.03", "front-0.3", "front-1"}
+
+
+def known_preset_name(controller, archived):
+    """The controller table's name today of a known point's preset."""
+    if archived in V1_NAMES and "v1-" + archived in hc.presets(controller):
+        return "v1-" + archived
+    return archived
+
+
 def run_name(w, seed):
     return "w%g-s%d" % (w, seed)
 
@@ -390,7 +404,7 @@ def select(args):
     for e in args.entries or list(ENTRIES):
         space = Space(e)
         rs, known = replay(space, read_archive(e))
-        archive = [{"known": k["preset"], "parts": k} for k in known]
+        archive = [{"known": known_preset_name(space.controller, k["preset"]), "parts": k} for k in known]
         for r in rs:
             for i, (z, p) in enumerate(r.points):
                 archive.append({"run": r.name, "index": i, "z": z, "parts": p})
@@ -414,7 +428,7 @@ def select(args):
                 front.append({"tracking": a["parts"]["t"], "effort": a["parts"]["e"]})
         record["entries"][e] = {
             "controller": space.controller, "start": space.preset, "label": space.label, "knobs": space.keys,
-            "evaluations": sum(r.evaluations for r in rs), "known": {k["preset"]: k for k in known},
+            "evaluations": sum(r.evaluations for r in rs), "known": {known_preset_name(space.controller, k["preset"]): k for k in known},
             "convergence": convergence(rs, args.budget), "presets": presets, "front": front}
     rounds = []
     path = os.path.join(OUT, "search", "rounds.jsonl")
@@ -452,7 +466,7 @@ def verify(args):
     mismatches = []
     checked = 0
     for k in (a for a in archive if a["run"] == "known"):
-        fresh = fly(spec_or_refused(space, preset=k["preset"]))
+        fresh = fly(spec_or_refused(space, preset=known_preset_name(space.controller, k["preset"])))
         checked += 1
         if any(fresh[key] != k[key] for key in keys):
             mismatches.append("known preset %s: archived %s, flown %s" % (k["preset"], [k[x] for x in keys], [fresh[x] for x in keys]))
