@@ -5,6 +5,7 @@
     protocol_v3.py status            the convergence rule, entry by entry and run by run
     protocol_v3.py select            the presets, fronts and bounds from the archives: search.json
     protocol_v3.py verify [--entry E --run R --generations G]   a run's first generations flown again
+    protocol_v3.py plot              the fronts and presets of search.json: fronts.png
 
 Every entry's runs (five weights with search seed 1, w = 0.1 also with seed 2) are CMA-ES with
 IPOP restarts from Debian's python3-cmaes, in the normalised log box of the entry's searched knobs.
@@ -497,6 +498,39 @@ def verify(args):
     sys.exit(1 if mismatches else 0)
 
 
+def plot(args):
+    """The fronts of search.json (docs/protocol.md, "The front"): per entry the non-dominated
+    (tracking, effort) points of its archive without divergence or penalty, and its presets."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    with open(os.path.join(OUT, "search.json")) as f:
+        record = json.load(f)
+    fig, ax = plt.subplots(figsize=(10, 7))
+    for i, (name, e) in enumerate(sorted(record["entries"].items())):
+        color = "C%d" % i
+        if e["front"]:
+            ax.step([p["effort"] for p in e["front"]], [p["tracking"] for p in e["front"]], where="post", color=color,
+                    label="%s (%s)" % (name, e["label"]))
+        for preset, p in sorted(e["presets"].items()):
+            if p["diverged"] == 0 and p["penalty"] == 0:
+                ax.plot(p["effort"], p["tracking"], "o", color=color)
+                ax.annotate("w %g" % p["weight"], (p["effort"], p["tracking"]), fontsize=7, xytext=(3, 3),
+                            textcoords="offset points")
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel("effort (training objective, docs/protocol.md)")
+    ax.set_ylabel("tracking (training objective)")
+    met = all(e["convergence"]["met"] for e in record["entries"].values())
+    ax.set_title("Protocol v3 fronts on the training set, budget %d per run%s" %
+                 (record["budget"], "" if met else " (convergence rule NOT met: not a result)"))
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=8)
+    path = os.path.join(OUT, "fronts.png")
+    fig.savefig(path, dpi=110, bbox_inches="tight")
+    print("wrote %s" % path)
+
+
 def main():
     global OUT
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -509,6 +543,8 @@ def main():
         if name == "search":
             p.add_argument("--scheduler", help="address of a Dask scheduler (default: a LocalCluster here)")
             p.add_argument("--workers", type=int, default=None, help="LocalCluster workers (default: the cores)")
+    p = sub.add_parser("plot", help="the fronts and presets of search.json: fronts.png")
+    p.add_argument("--out", default=OUT, help="the record's folder (default %s)" % OUT)
     p = sub.add_parser("verify", help="fly an archived run's first generations again and compare bit for bit")
     p.add_argument("--entry", default="di-enmpc", choices=list(ENTRIES))
     p.add_argument("--run", default="w0.1-s1", help="the run (default w0.1-s1)")
@@ -517,7 +553,7 @@ def main():
     p.add_argument("--out", default=OUT, help="the record's folder (default %s)" % OUT)
     args = ap.parse_args()
     OUT = args.out
-    {"search": search, "status": status, "select": select, "verify": verify}[args.command](args)
+    {"search": search, "status": status, "select": select, "verify": verify, "plot": plot}[args.command](args)
 
 
 if __name__ == "__main__":
