@@ -393,6 +393,8 @@ def status(args):
         if "J" in s:
             print("  w 0.1, seeds 1 and 2: J %.4f and %.4f, gap %.2f %% %s" %
                   (s["J"][0], s["J"][1], 100 * s["relative_gap"], "met" if s["met"] else "NOT met"))
+        for name, p in sorted(entry_selection(e, args.budget)["presets"].items(), key=lambda x: x[1]["weight"]):
+            print("  %s: J %.4f from %s; knobs on a bound: %s" % (name, p["J"], p["from"], ", ".join(p["on_bound"]) or "none"))
 
 
 def preset_name(entry, w):
@@ -400,37 +402,43 @@ def preset_name(entry, w):
     return {"di-enmpc-refined": "refined-", "di-enmpc-servo": "servo-"}.get(entry, "") + base
 
 
+def entry_selection(e, budget):
+    """An entry's part of search.json: its presets (the archive's minimum at each weight), its
+    front, its known points and its convergence record."""
+    space = Space(e)
+    rs, known = replay(space, read_archive(e))
+    archive = [{"known": known_preset_name(space.controller, k["preset"]), "parts": k} for k in known]
+    for r in rs:
+        for i, (z, p) in enumerate(r.points):
+            archive.append({"run": r.name, "index": i, "z": z, "parts": p})
+    presets = {}
+    for w in WEIGHTS:
+        best = min(range(len(archive)), key=lambda i: (J_of(archive[i]["parts"], w), i))
+        a = archive[best]
+        p = a["parts"]
+        knobs = (hc.controller(space.controller, a["known"], **LATENCY).knobs() if "known" in a else space.knobs(a["z"]))
+        knobs = {k: knobs[k] for k in space.keys}
+        z = space.z_of(knobs)
+        presets[preset_name(e, w)] = {
+            "weight": w, "J": J_of(p, w), "tracking": p["t"], "effort": p["e"], "penalty": p["p"], "diverged": p["d"],
+            "from": ("known preset " + a["known"]) if "known" in a else "%s evaluation %d" % (a["run"], a["index"]),
+            "knobs": knobs,
+            "on_bound": [k for k, zk in zip(space.keys, z) if zk <= 0.01 or zk >= 0.99]}
+    front = []
+    clean = [a for a in archive if not a["parts"]["x"] and a["parts"]["d"] == 0 and a["parts"]["p"] == 0]
+    for a in sorted(clean, key=lambda a: (a["parts"]["t"], a["parts"]["e"])):
+        if not front or a["parts"]["e"] < front[-1]["effort"]:
+            front.append({"tracking": a["parts"]["t"], "effort": a["parts"]["e"]})
+    return {
+        "controller": space.controller, "start": space.preset, "label": space.label, "knobs": space.keys,
+        "evaluations": sum(r.evaluations for r in rs), "known": {known_preset_name(space.controller, k["preset"]): k for k in known},
+        "convergence": convergence(rs, budget), "presets": presets, "front": front}
+
+
 def select(args):
     record = {"protocol": 3, "budget": args.budget, "entries": {}}
     for e in args.entries or list(ENTRIES):
-        space = Space(e)
-        rs, known = replay(space, read_archive(e))
-        archive = [{"known": known_preset_name(space.controller, k["preset"]), "parts": k} for k in known]
-        for r in rs:
-            for i, (z, p) in enumerate(r.points):
-                archive.append({"run": r.name, "index": i, "z": z, "parts": p})
-        presets = {}
-        for w in WEIGHTS:
-            best = min(range(len(archive)), key=lambda i: (J_of(archive[i]["parts"], w), i))
-            a = archive[best]
-            p = a["parts"]
-            knobs = (hc.controller(space.controller, a["known"], **LATENCY).knobs() if "known" in a else space.knobs(a["z"]))
-            knobs = {k: knobs[k] for k in space.keys}
-            z = space.z_of(knobs)
-            presets[preset_name(e, w)] = {
-                "weight": w, "J": J_of(p, w), "tracking": p["t"], "effort": p["e"], "penalty": p["p"], "diverged": p["d"],
-                "from": ("known preset " + a["known"]) if "known" in a else "%s evaluation %d" % (a["run"], a["index"]),
-                "knobs": knobs,
-                "on_bound": [k for k, zk in zip(space.keys, z) if zk <= 0.01 or zk >= 0.99]}
-        front = []
-        clean = [a for a in archive if not a["parts"]["x"] and a["parts"]["d"] == 0 and a["parts"]["p"] == 0]
-        for a in sorted(clean, key=lambda a: (a["parts"]["t"], a["parts"]["e"])):
-            if not front or a["parts"]["e"] < front[-1]["effort"]:
-                front.append({"tracking": a["parts"]["t"], "effort": a["parts"]["e"]})
-        record["entries"][e] = {
-            "controller": space.controller, "start": space.preset, "label": space.label, "knobs": space.keys,
-            "evaluations": sum(r.evaluations for r in rs), "known": {known_preset_name(space.controller, k["preset"]): k for k in known},
-            "convergence": convergence(rs, args.budget), "presets": presets, "front": front}
+        record["entries"][e] = entry_selection(e, args.budget)
     rounds = []
     path = os.path.join(OUT, "search", "rounds.jsonl")
     if os.path.exists(path):
