@@ -38,7 +38,7 @@ if(HELICONTROL_BUILD_TESTS AND HELICONTROL_BUILD_TOOLS)
   set(helicontrol_pytest_env
       "PYTHONPATH=${CMAKE_CURRENT_BINARY_DIR}" "HELI_SIM=$<TARGET_FILE:heli-sim>"
       "HELICONTROL_SOURCE_DIR=${PROJECT_SOURCE_DIR}" "PYTHONDONTWRITEBYTECODE=1" "MPLBACKEND=Agg")
-  foreach(t api bit_identity refusals properties distributed examples)
+  foreach(t api bit_identity refusals properties distributed examples search_record)
     add_test(NAME python.${t}
              COMMAND ${HELICONTROL_PYTHON} -m pytest -q -p no:cacheprovider ${PROJECT_SOURCE_DIR}/tests/python/test_${t}.py
              WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
