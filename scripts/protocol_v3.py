@@ -43,11 +43,18 @@ FIRST_BUDGET = 1200
 SIGMA0 = 0.3
 LATENCY = {"latency_ticks": 1, "latency_servo_tau_s": [0.05] * 4}
 REFUSED_J = 1000.0
+REFUSED_PARTS = {"t": 0.0, "e": 0.0, "p": 0.0, "d": 0, "x": 1}  # a gain set refused at construction: nothing flown
 
 # Knobs the protocol fixes, never searched (docs/protocol.md, "Tuning, version 3", search space):
 # DI-ENMPC's servo model in its inversion must equal the servo lags the controller is told, and the
 # protocol tells every controller the class's lags (LATENCY).
 FIXED_BY_PROTOCOL = {"servo_inversion_tau"}
+
+def searched_keys(table, values):
+    """The knobs searched from a gain set: its knobs in name order, a refinement knob only when the
+    set has it on, none the protocol fixes."""
+    return [k for k in sorted(table) if (not table[k]["refinement"] or values[k] > 0) and k not in FIXED_BY_PROTOCOL]
+
 
 # name: (controller, start preset, label); docs/protocol.md, "Entries of version 3".
 ENTRIES = {
@@ -89,8 +96,7 @@ class Space:
         self.controller, self.preset, self.label = ENTRIES[entry]
         start = hc.controller(self.controller, self.preset, **LATENCY).knobs()
         table = hc.knobs(self.controller)
-        self.keys = [k for k in sorted(table)
-                     if (not table[k]["refinement"] or start[k] > 0) and k not in FIXED_BY_PROTOCOL]
+        self.keys = searched_keys(table, start)
         self.lo = np.array([table[k]["lo"] for k in self.keys], dtype=float)
         self.hi = np.array([table[k]["hi"] for k in self.keys], dtype=float)
         self.start = {k: start[k] for k in self.keys}
@@ -121,8 +127,7 @@ class Space:
         out = []
         for p in hc.presets(self.controller):
             v = hc.controller(self.controller, p, **LATENCY).knobs()
-            keys = [k for k in sorted(table) if (not table[k]["refinement"] or v[k] > 0) and k not in FIXED_BY_PROTOCOL]
-            if keys == self.keys:
+            if searched_keys(table, v) == self.keys:
                 out.append(p)
         return out
 
@@ -268,7 +273,7 @@ class Evaluator:
         out = []
         for i, s in enumerate(specs):
             if s is None:
-                out.append({"t": 0.0, "e": 0.0, "p": 0.0, "d": 0, "x": 1})
+                out.append(dict(REFUSED_PARTS))
                 continue
             scores = futures[i].result()
             parts = hc.protocol_objective(self.runs, scores, 0.0)
@@ -467,7 +472,7 @@ def verify(args):
 
     def fly(spec):
         if spec is None:
-            return {"t": 0.0, "e": 0.0, "p": 0.0, "d": 0, "x": 1}
+            return dict(REFUSED_PARTS)
         scores = _core.fly_runs(runs, spec, args.threads)
         return parts_line(hc.protocol_objective(runs, scores, 0.0), scores)
 

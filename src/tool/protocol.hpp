@@ -195,6 +195,9 @@ inline ControllerParameters protocol_start(ControllerId k) {
   return p;
 }
 
+/// How a generated presets header tells a preset the protocol's latency (protocol_start's setting).
+constexpr const char* kProtocolLatencyCpp = "  p.latency_ticks = 1;\n  p.latency_servo_tau = Vec4<S>::Constant(S(0.05));\n";
+
 /// One tuned point of a front.
 struct FrontPoint {
   ControllerId controller = nullptr;
@@ -273,7 +276,7 @@ inline void write_protocol_header(std::ostream& o, const nlohmann::json& points,
                   c.name.c_str(), pt["weight"].get<double>(), pt["best"]["J"].get<double>(), pt["best"]["tracking"].get<double>(),
                   pt["best"]["effort"].get<double>(), pt["best"]["penalty"].get<double>(), pt["evaluations"].get<int>());
     o << line << "template <typename S> " << c.cpp_type << "<S> " << fn << "_" << c.cpp_function << "() {\n  "
-      << c.cpp_type << "<S> p = " << c.tuning_start.cpp << ";\n  p.latency_ticks = 1;\n  p.latency_servo_tau = Vec4<S>::Constant(S(0.05));\n";
+      << c.cpp_type << "<S> p = " << c.tuning_start.cpp << ";\n" << kProtocolLatencyCpp;
     for (const Knob& kn : search_knobs(start)) {
       std::snprintf(line, sizeof line, kn.cpp.c_str(), pt["knobs"][kn.key].get<double>());
       o << "  " << line << "\n";

@@ -13,6 +13,7 @@
 
 #include "tool/benchmark.hpp"
 #include "tool/controller_registry.hpp"
+#include "tool/protocol.hpp"
 
 namespace helicontrol::tool {
 
@@ -25,7 +26,7 @@ struct V3Preset {
   double weight = 0, J = 0, tracking = 0, effort = 0, penalty = 0;
   int diverged = 0;
   std::string from;  ///< the archive point ("w0.1-s1 evaluation 734", "known preset tuned")
-  std::vector<std::pair<const Knob*, double>> knobs;  ///< in the table's order
+  std::vector<std::pair<Knob, double>> knobs;  ///< in the table's order
 };
 
 /// The C++ name of a preset's function: "v3_" + the preset's name with '-' and '.' as '_', then
@@ -97,31 +98,17 @@ inline bool v3_presets_of(const nlohmann::json& record, std::vector<V3Preset>* o
         return refuse(pat + ".knobs", "sets " + std::to_string(kv.size()) + " knobs; the start " + start_name + " searches " +
                                           std::to_string(searched.size()));
       for (const Knob& kn : searched) {
-        const Knob* table_knob = nullptr;
-        for (const Knob& t : k->knobs)
-          if (std::string(t.key) == kn.key) table_knob = &t;
         if (!kv.contains(kn.key) || !kv[kn.key].is_number())
           return refuse(pat + ".knobs", std::string("has no value for the searched knob ") + kn.key);
         const double x = kv[kn.key].get<double>();
         if (!(x >= kn.lo && x <= kn.hi))
           return refuse(pat + ".knobs." + kn.key, fmt("%.17g", x) + " lies outside its range [" + fmt("%g", kn.lo) + ", " + fmt("%g", kn.hi) + "]");
-        v.knobs.emplace_back(table_knob, x);
+        v.knobs.emplace_back(kn, x);
       }
       out->push_back(std::move(v));
     }
   }
   return true;
-}
-
-/// The gain set of a preset: its start, told the protocol's latency (1 tick, servo lags 0.05 s:
-/// docs/protocol.md, "Training set"), with the knobs set. What the header's function returns.
-inline ControllerParameters v3_preset_parameters(const V3Preset& p) {
-  ControllerParameters c;
-  preset_parameters(p.controller, p.start->preset, &c);
-  p.controller->set_latency_ticks(&c, 1);
-  p.controller->set_latency_servo_tau(&c, Vec4<double>::Constant(0.05));
-  for (const auto& [knob, x] : p.knobs) knob->set(&c, x);
-  return c;
 }
 
 /// The header of version 3's presets: per preset a function `v3_<name>_<controller>_parameters<S>()`,
@@ -146,9 +133,9 @@ inline void write_v3_header(std::ostream& o, const std::vector<V3Preset>& preset
                   p.name.c_str(), p.entry.c_str(), p.weight, p.J, p.tracking, p.effort, p.penalty, p.diverged, p.from.c_str());
     const std::string& type = p.controller->cpp_type;
     o << line << "template <typename S> " << type << "<S> " << v3_preset_function(p) << "() {\n  " << type
-      << "<S> p = " << p.start->cpp << ";\n  p.latency_ticks = 1;\n  p.latency_servo_tau = Vec4<S>::Constant(S(0.05));\n";
+      << "<S> p = " << p.start->cpp << ";\n" << kProtocolLatencyCpp;
     for (const auto& [knob, x] : p.knobs) {
-      std::snprintf(line, sizeof line, knob->cpp.c_str(), x);
+      std::snprintf(line, sizeof line, knob.cpp.c_str(), x);
       o << "  " << line << "\n";
     }
     o << "  return p;\n}\n";

@@ -51,17 +51,14 @@ TEST(ProtocolV3Presets, TheHeaderSpellsTheRecordsGainSetExactly) {
   ASSERT_EQ(presets.size(), 1u);
   const V3Preset& p = presets[0];
   EXPECT_EQ(v3_preset_function(p), "v3_servo_balanced_di_enmpc_parameters");
-  // The gain set: the start, told the protocol's latency, with the record's knobs.
-  const ControllerParameters c = v3_preset_parameters(p);
-  EXPECT_EQ(p.controller->latency_ticks(c), 1);
-  for (const auto& [knob, x] : p.knobs) EXPECT_EQ(knob->get(c), record["entries"]["di-enmpc-servo"]["presets"]["servo-balanced"]["knobs"][knob->key].get<double>()) << knob->key;
   std::ostringstream o;
   write_v3_header(o, presets, "heli-sim presets --search record.json");
   const std::string h = o.str();
   EXPECT_NE(h.find("#include \"helicontrol/control/servo_presets.hpp\""), std::string::npos);
   EXPECT_NE(h.find("#include \"helicontrol/control/di_enmpc.hpp\""), std::string::npos);
   EXPECT_NE(h.find("template <typename S> DiEnmpcParameters<S> v3_servo_balanced_di_enmpc_parameters() {\n"
-                   "  DiEnmpcParameters<S> p = servo_tuned_di_enmpc_parameters<S>();\n  p.latency_ticks = 1;\n"),
+                   "  DiEnmpcParameters<S> p = servo_tuned_di_enmpc_parameters<S>();\n  p.latency_ticks = 1;\n"
+                   "  p.latency_servo_tau = Vec4<S>::Constant(S(0.05));\n"),
             std::string::npos)
       << h;
   // The list the controller table registers: the preset's name and its function.
@@ -71,13 +68,15 @@ TEST(ProtocolV3Presets, TheHeaderSpellsTheRecordsGainSetExactly) {
             std::string::npos)
       << h;
   // Every knob's assignment carries the record's value to the last bit (%.17g reads back exactly).
+  const nlohmann::json& knobs = record["entries"]["di-enmpc-servo"]["presets"]["servo-balanced"]["knobs"];
   for (const auto& [knob, x] : p.knobs) {
+    EXPECT_EQ(x, knobs[knob.key].get<double>()) << knob.key;
     char want[512];
-    std::snprintf(want, sizeof want, knob->cpp.c_str(), x);
+    std::snprintf(want, sizeof want, knob.cpp.c_str(), x);
     const std::size_t at = h.find(want);
     ASSERT_NE(at, std::string::npos) << want;
     const std::size_t open = h.find("S(", at);
-    EXPECT_EQ(std::strtod(h.c_str() + open + 2, nullptr), x) << knob->key;
+    EXPECT_EQ(std::strtod(h.c_str() + open + 2, nullptr), x) << knob.key;
   }
 }
 
