@@ -3,7 +3,7 @@
 
     protocol_v3.py search [--budget B] [--entries E ...] [--scheduler ADDRESS | --workers N]
     protocol_v3.py status            the convergence rule, entry by entry and run by run
-    protocol_v3.py select            the presets, fronts and bounds from the archives: search.json
+    protocol_v3.py select            the presets, fronts and bounds from the archives: search.json, search.md
     protocol_v3.py verify [--entry E --run R --generations G]   a run's first generations flown again
     protocol_v3.py plot              the fronts and presets of search.json: fronts.png
 
@@ -454,7 +454,48 @@ def select(args):
     with open(os.path.join(OUT, "search.json"), "w") as f:
         json.dump(record, f, indent=1, sort_keys=True)
         f.write("\n")
-    print("wrote %s" % os.path.join(OUT, "search.json"))
+    with open(os.path.join(OUT, "search.md"), "w") as f:
+        f.write(search_markdown(record))
+    print("wrote %s and search.md" % os.path.join(OUT, "search.json"))
+
+
+def search_markdown(record):
+    """search.json for a reader (docs/results/v3/search.md; docs/results.md splices its tables):
+    the compute, the convergence rule entry by entry, and each entry's presets. A function of the
+    record alone, so the test can write it again from the committed search.json."""
+    B = record["budget"]
+    entries = {n: record["entries"][n] for n in ENTRIES if n in record["entries"]}  # the page's order
+    every = all(e["convergence"]["met"] for e in entries.values())
+    c = record["compute"]
+    out = ["# Protocol v3 search record at budget %d per run (`scripts/protocol_v3.py select --budget %d`)" % (B, B), ""]
+    if not every:
+        out += ["**The convergence rule is not met for every entry at this budget: no figure here is a result**",
+                "(docs/protocol.md, \"Convergence rule\": the budget doubles for every entry).", ""]
+    out += ["%d evaluations archived (known presets aside) in %d rounds, %.1f h of wall time on %s workers." %
+            (sum(e["evaluations"] for e in entries.values()), c["rounds"], c["seconds"] / 3600.0,
+             " or ".join(str(w) for w in c["workers"])), ""]
+    out += ["| entry | rule at B = %d | largest last-quarter fall of best J (run) | w = 0.1, seeds 1 and 2 |" % B,
+            "|---|---|---|---|"]
+    for name, e in entries.items():
+        conv = e["convergence"]
+        reached = [(r, v) for r, v in conv["runs"].items() if "best" in v]
+        if len(reached) < len(conv["runs"]):
+            worst = "budget not reached by %d of %d runs" % (len(conv["runs"]) - len(reached), len(conv["runs"]))
+        else:
+            r, v = min(reached, key=lambda rv: rv[1]["last_quarter_change"])
+            worst = "%+.2f %% (%s)" % (100 * v["last_quarter_change"], r)
+        s = conv["seeds_at_0.1"]
+        seeds = ("J %.4f and %.4f, gap %.2f %%" % (s["J"][0], s["J"][1], 100 * s["relative_gap"])) if "J" in s else s["why"]
+        out.append("| %s | %s | %s | %s |" % (e["label"], "met" if conv["met"] else "not met", worst, seeds))
+    out += ["", "Presets, each the archive's minimum of J(., w) at its weight (docs/protocol.md, \"Selection from the archive\"):", "",
+            "| entry | preset | w | J | tracking | effort | penalty | diverged of 64 | from | knobs on a bound |",
+            "|---|---|---|---|---|---|---|---|---|---|"]
+    for name, e in entries.items():
+        for pname, p in sorted(e["presets"].items(), key=lambda kv: kv[1]["weight"]):
+            out.append("| %s | `%s` | %g | %.4f | %.4f | %.4f | %.4f | %d | %s | %s |" %
+                       (e["label"], pname, p["weight"], p["J"], p["tracking"], p["effort"], p["penalty"], p["diverged"],
+                        p["from"], ", ".join(p["on_bound"]) or "none"))
+    return "\n".join(out) + "\n"
 
 
 def verify(args):

@@ -153,3 +153,11 @@ def test_the_front_is_the_non_dominated_clean_points(record):
             assert not dominated.any(), (name, t, ef)
         for t, ef in clean:  # every clean point is matched or dominated by a front point
             assert ((front[:, 0] <= t) & (front[:, 1] <= ef)).any(), (name, t, ef)
+
+
+def test_the_readers_record_is_the_records(record, driver):
+    """docs/results/v3/search.md is search.json written for a reader, by the same select: it must
+    be what the committed search.json gives, so its tables (spliced into docs/results.md) never
+    drift from the record."""
+    with open(os.path.join("docs", "results", "v3", "search.md")) as f:
+        assert f.read() == driver.search_markdown(record)
