@@ -6,6 +6,7 @@
     protocol_v3.py select            the presets, fronts and bounds from the archives: search.json, search.md
     protocol_v3.py verify [--entry E --run R --generations G]   a run's first generations flown again
     protocol_v3.py plot              the fronts and presets of search.json: fronts.png
+    protocol_v3.py mechanism         each balanced preset corner by corner, one knob step from it: mechanism.json, .md
 
 Every entry's runs (five weights with search seed 1, w = 0.1 also with seed 2) are CMA-ES with
 IPOP restarts from Debian's python3-cmaes, in the normalised log box of the entry's searched knobs.
@@ -585,6 +586,183 @@ def plot(args):
     print("wrote %s" % path)
 
 
+# ---- what sets each balanced preset ------------------------------------------------------------------
+
+STEP_Z = 0.1  # a knob step of the mechanism record: a tenth of the knob's range in z (a factor (hi/lo)^0.1)
+
+
+def preset_spec(space, preset):
+    """A selected preset of search.json as a ControllerSpec: a known point is its shipped preset told
+    the protocol's latency, any other point the entry's start with the preset's knobs."""
+    if preset["from"].startswith("known preset "):
+        return space.spec(preset=preset["from"][len("known preset "):])
+    return hc.controller(space.controller, space.preset, gains=preset["knobs"], **LATENCY)
+
+
+def corner_of(run):
+    p = run.scenario.to_dict()["plant"]
+    return {"mass_scale": p["mass_scale"], "inertia_scale": p["inertia_scale"], "K_beta": p["K_beta"],
+            "actuator_tau_s": p["actuator_tau_s"][0]}
+
+
+def score_line(run, s):
+    return {"flight": run.flight, "corner": run.corner, "ok": bool(s.ok), "diverged": bool(s.diverged),
+            "completed": s.completed, "rmse": s.rmse, "effort": s.effort, "peak_tilt_rad": s.peak_tilt_rad,
+            "time_on_limit_fraction": s.time_on_limit_fraction}
+
+
+def limit_counts(scores):
+    """What a penalty other than divergence comes from (docs/protocol.md, "Objective"): the runs that
+    fly and spend more than 0.1 of the flight on a limit of the input box, or tilt beyond 0.7 rad."""
+    fly = [s for s in scores if s.ok and not s.diverged]
+    return {"on_limit_runs": sum(1 for s in fly if s.time_on_limit_fraction > 0.1),
+            "on_limit_max": max((s.time_on_limit_fraction for s in fly), default=0.0),
+            "tilt_runs": sum(1 for s in fly if s.peak_tilt_rad > 0.7),
+            "tilt_max_rad": max((s.peak_tilt_rad for s in fly), default=0.0)}
+
+
+def worst_corners(runs, scores):
+    """Per flight, the corner whose tracking sets T_f (docs/protocol.md, "Objective": the worst
+    corner over the runs that do not diverge), or None when all eight diverge."""
+    out = {}
+    for r, s in zip(runs, scores):
+        if s.ok and not s.diverged and (r.flight not in out or s.rmse > out[r.flight][1]):
+            out[r.flight] = (r.corner, s.rmse)
+    return {f: out.get(f, (None, 0.0))[0] for f in sorted({r.flight for r in runs})}
+
+
+def mechanism(args):
+    """For every entry's `balanced` preset of search.json: its 64 training runs, corner by corner
+    (flown again; the parts must equal the record's bit for bit), and the objective after a step of
+    each searched knob by +-0.1 in z, with the runs that then diverge and the corners that set the
+    worst-corner tracking. Writes mechanism.json and mechanism.md."""
+    with open(os.path.join(OUT, "search.json")) as f:
+        record = json.load(f)
+    runs = hc.training_runs(PROTOCOL)
+    corners = {}
+    for r in runs:
+        corners.setdefault(r.corner, corner_of(r))
+    w = hc.balanced_weight
+    out = {"protocol": 3, "budget": record["budget"], "step_z": STEP_Z, "weight": w,
+           "converged": all(e["convergence"]["met"] for e in record["entries"].values()),
+           "corners": {str(c): v for c, v in sorted(corners.items())}, "entries": {}}
+    for name in (n for n in ENTRIES if n in record["entries"]):
+        space = Space(name)
+        pname = preset_name(name, w)
+        preset = record["entries"][name]["presets"][pname]
+        scores = _core.fly_runs(runs, preset_spec(space, preset), args.threads)
+        parts = parts_line(hc.protocol_objective(runs, scores, 0.0), scores)
+        recorded = {"t": preset["tracking"], "e": preset["effort"], "p": preset["penalty"], "d": preset["diverged"]}
+        if any(parts[k] != recorded[k] for k in recorded):
+            raise SystemExit("%s %s: flown again, its parts %s differ from search.json's %s" % (name, pname, parts, recorded))
+        z0 = space.z_of(preset["knobs"])
+        steps = []
+        for i, k in enumerate(space.keys):
+            for sign in (-1, +1):
+                z = z0.copy()
+                z[i] = min(1.0, max(0.0, z0[i] + sign * STEP_Z))
+                if z[i] == z0[i]:
+                    continue  # on a bound: no step that way
+                spec = spec_or_refused(space, z)
+                if spec is None:
+                    steps.append({"knob": k, "z": float(z[i]), "value": space.knobs(z)[k], "refused": True})
+                    continue
+                s = _core.fly_runs(runs, spec, args.threads)
+                pp = parts_line(hc.protocol_objective(runs, s, 0.0), s)
+                steps.append({"knob": k, "z": float(z[i]), "value": space.knobs(z)[k], "refused": False,
+                              "J": J_of(pp, w), "tracking": pp["t"], "effort": pp["e"], "penalty": pp["p"],
+                              "diverged": pp["d"],
+                              "diverged_runs": [[r.flight, r.corner] for r, x in zip(runs, s) if x.diverged],
+                              **limit_counts(s),
+                              "worst_corners": {str(f): c for f, c in worst_corners(runs, s).items()}})
+        out["entries"][name] = {
+            "label": space.label, "preset": pname, "J": J_of(parts, w), "tracking": parts["t"], "effort": parts["e"],
+            "penalty": parts["p"], "diverged": parts["d"], "knobs": preset["knobs"],
+            "z": {k: float(v) for k, v in zip(space.keys, z0)},
+            "runs": [score_line(r, s) for r, s in zip(runs, scores)],
+            "worst_corners": {str(f): c for f, c in worst_corners(runs, scores).items()}, "steps": steps}
+        print("%s %s: J %.4f flown again as recorded; %d knob steps" % (name, pname, J_of(parts, w), len(steps)), flush=True)
+    with open(os.path.join(OUT, "mechanism.json"), "w") as f:
+        json.dump(out, f, indent=1, sort_keys=True)
+        f.write("\n")
+    with open(os.path.join(OUT, "mechanism.md"), "w") as f:
+        f.write(mechanism_markdown(out))
+    print("wrote %s and mechanism.md" % os.path.join(OUT, "mechanism.json"))
+
+
+def mechanism_markdown(m):
+    """mechanism.json for a reader: a function of the record alone (the test writes it again)."""
+    w = m["weight"]
+    entries = {n: m["entries"][n] for n in ENTRIES if n in m["entries"]}
+    out = ["# What sets each `balanced` preset of protocol v3 (`scripts/protocol_v3.py mechanism`)", ""]
+    if not m["converged"]:
+        out += ["**From a search record whose convergence rule is not met for every entry: no figure here is a result.**", ""]
+    out += ["The presets of `search.json` (budget %d per run) flown again on the 64 training runs (their parts equal "
+            "the record's bit for bit), and the objective J(., %g) after one step of each searched knob by %g of "
+            "its range in z (docs/protocol.md, \"Search space\"), the other knobs held." % (m["budget"], w, m["step_z"]), "",
+            "Corners of the training design (docs/protocol.md, \"Training set\"):", "",
+            "| corner | mass | inertia | K_β (N m/rad) | actuator lag (s) |", "|---|---|---|---|---|"]
+    for c, v in sorted(m["corners"].items(), key=lambda kv: int(kv[0])):
+        out.append("| %s | × %g | × %g | %g | %g |" % (c, v["mass_scale"], v["inertia_scale"], v["K_beta"], v["actuator_tau_s"]))
+    out += ["", "## The training runs, corner by corner", "",
+            "Mean over the eight flights of each run's tracking (RMSe sum) and effort; `worst` counts the flights "
+            "on which the corner sets the worst-corner tracking T_f; divergences of 8.", ""]
+    ncorner = len(m["corners"])
+    out += ["| entry | " + " | ".join("corner %d" % c for c in range(ncorner)) + " |",
+            "|---|" + "---|" * ncorner]
+    for name, e in entries.items():
+        cells = []
+        for c in range(ncorner):
+            rs = [r for r in e["runs"] if r["corner"] == c]
+            fly = [r for r in rs if r["ok"] and not r["diverged"]]
+            worst = sum(1 for v in e["worst_corners"].values() if v == c)
+            if fly:
+                cells.append("%.3f, E %.2f, worst %d%s" % (sum(r["rmse"] for r in fly) / len(fly),
+                                                            sum(r["effort"] for r in fly) / len(fly), worst,
+                                                            ", %d div" % (len(rs) - len(fly)) if len(fly) < len(rs) else ""))
+            else:
+                cells.append("all diverge")
+        out.append("| %s `%s` (J %.4f) | %s |" % (e["label"], e["preset"], e["J"], " | ".join(cells)))
+    out += ["", "The presets against the soft limits of the objective (a penalty above 0.7 rad of peak tilt and above "
+            "0.1 of the flight on a limit of the input box), over the runs that fly:", "",
+            "| entry | largest peak tilt (rad), its run (flight, corner) | largest time on a limit, its run |", "|---|---|---|"]
+    for name, e in entries.items():
+        fly = [r for r in e["runs"] if r["ok"] and not r["diverged"]]
+        if not fly:
+            out.append("| %s | all diverge | |" % e["label"])
+            continue
+        t = max(fly, key=lambda r: r["peak_tilt_rad"])
+        l = max(fly, key=lambda r: r["time_on_limit_fraction"])
+        out.append("| %s `%s` | %.3f (%d, %d) | %.3f (%d, %d) |" % (e["label"], e["preset"], t["peak_tilt_rad"], t["flight"],
+                                                                   t["corner"], l["time_on_limit_fraction"], l["flight"], l["corner"]))
+    out += ["", "## One knob step from each preset", "",
+            "ΔJ = J(step) − J(preset) at w = %g; a step that lowers J (ΔJ < 0) is a point the search has not seen "
+            "that beats the preset. `diverged` lists the (flight, corner) runs that diverge after the step; "
+            "`T_f set by` the corners that set the worst-corner tracking, flight 1 to 8 (− where all eight diverge)." % w, ""]
+    for name, e in entries.items():
+        out += ["### %s `%s`" % (e["label"], e["preset"]), "",
+                "| knob | value (z) | step to (z) | ΔJ | Δtracking | Δeffort | penalty (runs on a limit > 0.1, tilted > 0.7 rad) | diverged | T_f set by |",
+                "|---|---|---|---|---|---|---|---|---|"]
+        for s in e["steps"]:
+            k = s["knob"]
+            head = "%s | %.4g (%.2f) | %.4g (%.2f)" % (k, e["knobs"][k], e["z"][k], s["value"], s["z"])
+            if s["refused"]:
+                out.append("| %s | refused | | | | | |" % head)
+                continue
+            div = ", ".join("(%d, %d)" % (f, c) for f, c in s["diverged_runs"]) or "none"
+            tf = " ".join("−" if s["worst_corners"][f] is None else str(s["worst_corners"][f])
+                          for f in sorted(s["worst_corners"], key=int))
+            pen = "%.3f" % s["penalty"]
+            if s["on_limit_runs"] or s["tilt_runs"]:
+                pen += " (%d, max %.2f; %d, max %.2f)" % (s["on_limit_runs"], s["on_limit_max"], s["tilt_runs"], s["tilt_max_rad"])
+            out.append("| %s | %+.4f | %+.4f | %+.4f | %s | %s | %s |" %
+                       (head, s["J"] - e["J"], s["tracking"] - e["tracking"], s["effort"] - e["effort"], pen, div, tf))
+        tf0 = " ".join("−" if e["worst_corners"][f] is None else str(e["worst_corners"][f])
+                       for f in sorted(e["worst_corners"], key=int))
+        out += ["", "The preset's own T_f set by: %s." % tf0, ""]
+    return "\n".join(out) + "\n"
+
+
 def main():
     global OUT
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -599,6 +777,9 @@ def main():
             p.add_argument("--workers", type=int, default=None, help="LocalCluster workers (default: the cores)")
     p = sub.add_parser("plot", help="the fronts and presets of search.json: fronts.png")
     p.add_argument("--out", default=OUT, help="the record's folder (default %s)" % OUT)
+    p = sub.add_parser("mechanism", help="each balanced preset corner by corner, and one knob step from it: mechanism.json, .md")
+    p.add_argument("--threads", type=int, default=os.cpu_count() or 1)
+    p.add_argument("--out", default=OUT, help="the record's folder (default %s)" % OUT)
     p = sub.add_parser("verify", help="fly an archived run's first generations again and compare bit for bit")
     p.add_argument("--entry", default="di-enmpc", choices=list(ENTRIES))
     p.add_argument("--run", default="w0.1-s1", help="the run (default w0.1-s1)")
@@ -607,7 +788,8 @@ def main():
     p.add_argument("--out", default=OUT, help="the record's folder (default %s)" % OUT)
     args = ap.parse_args()
     OUT = args.out
-    {"search": search, "status": status, "select": select, "verify": verify, "plot": plot}[args.command](args)
+    {"search": search, "status": status, "select": select, "verify": verify, "plot": plot,
+     "mechanism": mechanism}[args.command](args)
 
 
 if __name__ == "__main__":
