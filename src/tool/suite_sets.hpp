@@ -1,5 +1,6 @@
 // Which gain sets of an evaluation suite are compared seed by seed (docs/protocol.md,
-// "Evaluation"): the `balanced` presets (the protocol's headline), and the presets from first
+// "Evaluation"): the `balanced` presets (the protocol's headline), the labelled entries' balanced
+// presets of version 3 ("refined-balanced", "servo-balanced"), and the presets from first
 // principles (the cascaded PID, untuned: docs/baselines.md) against them. Shared by `heli-sim
 // suite` and the Python module.
 #pragma once
@@ -23,7 +24,9 @@ inline std::vector<std::string> compared_suite_sets(const std::vector<std::strin
     const std::size_t slash = id.find('/');
     const ControllerId k = slash == std::string::npos ? nullptr : find_controller(id.substr(0, slash));
     const Preset* preset = k ? find_preset(k, id.substr(slash + 1)) : nullptr;
-    if (is_balanced_set(id) || (preset && preset->origin == "first principles"))
+    const bool labelled_balanced = preset && preset->origin.rfind("v3, ", 0) == 0 && preset->name.size() > 9 &&
+                                   preset->name.compare(preset->name.size() - 9, 9, "-balanced") == 0;
+    if (is_balanced_set(id) || labelled_balanced || (preset && preset->origin == "first principles"))
       compared.push_back(id);
   }
   return compared;
