@@ -5,7 +5,7 @@
     protocol_v3.py status            the convergence rule, entry by entry and run by run
     protocol_v3.py select            the presets, fronts and bounds from the archives: search.json, search.md
     protocol_v3.py verify [--entry E --run R --generations G]   a run's first generations flown again
-    protocol_v3.py plot              the fronts and presets of search.json: fronts.png
+    protocol_v3.py plot              the fronts and presets of search.json, every run's best J: fronts.png, convergence.png
     protocol_v3.py mechanism         each balanced preset corner by corner, one knob step from it: mechanism.json, .md
 
 Every entry's runs (five weights with search seed 1, w = 0.1 also with seed 2) are CMA-ES with
@@ -584,6 +584,50 @@ def plot(args):
     path = os.path.join(OUT, "fronts.png")
     fig.savefig(path, dpi=110, bbox_inches="tight")
     print("wrote %s" % path)
+    plt.close(fig)
+    plot_convergence(record, plt)
+
+
+def plot_convergence(record, plt):
+    """convergence.png: per entry, every run's best J after each evaluation n (replayed from the
+    archive, nothing flown) relative to its best at the budget, J_best(n) / J_best(B) - 1 (at the
+    run's last evaluation while it is short of B), on a log scale. The convergence rule's second
+    part (docs/protocol.md) holds for a run where its curve is below 0.5 % at 3B/4."""
+    B = record["budget"]
+    floor = 1e-5  # 0.001 %: a curve at 0 (no fall left) is drawn here
+    names = [n for n in ENTRIES if n in record["entries"]]
+    cols = 3
+    rows = (len(names) + cols - 1) // cols
+    fig, axes = plt.subplots(rows, cols, figsize=(15, 4.8 * rows), squeeze=False, constrained_layout=True)
+    for ax, name in zip(axes.flat, names):
+        rs, _ = replay(Space(name), read_archive(name))
+        for i, r in enumerate(rs):
+            b = np.array(r.best_by_evaluation[:B])
+            if not len(b) or b[-1] >= REFUSED_J:
+                continue
+            x = np.arange(1, len(b) + 1)
+            ax.plot(x, np.maximum(b / b[-1] - 1.0, floor), color="C%d" % i, lw=1.2,
+                    label="%s (%d, J %.4f)" % (r.name, len(b), b[-1]))
+        ax.axvline(B, color="k", lw=0.8)
+        ax.axvline(3 * B // 4, color="k", lw=0.8, ls=":")
+        ax.axhline(0.005, color="r", lw=0.8, ls="--")
+        ax.set_yscale("log")
+        ax.set_ylim(floor * 0.8, 10.0)
+        ax.set_xlim(0, B * 1.02)
+        met = record["entries"][name]["convergence"]["met"]
+        ax.set_title("%s\nrule %s at B = %d" % (record["entries"][name]["label"], "met" if met else "NOT met", B), fontsize=9)
+        ax.set_xlabel("evaluations of the run")
+        ax.set_ylabel("J_best(n) / J_best(B) - 1")
+        ax.grid(True, which="both", alpha=0.3)
+        ax.legend(fontsize=7, loc="upper right")
+    for ax in list(axes.flat)[len(names):]:
+        ax.axis("off")
+    fig.suptitle("Protocol v3 search: each run's best J against its best at the budget "
+                 "(red: 0.5 %, dotted: 3B/4, solid: B; runs short of B against their last)")
+    path = os.path.join(OUT, "convergence.png")
+    fig.savefig(path, dpi=100, bbox_inches="tight")
+    plt.close(fig)
+    print("wrote %s" % path)
 
 
 # ---- what sets each balanced preset ------------------------------------------------------------------
@@ -775,7 +819,7 @@ def main():
         if name == "search":
             p.add_argument("--scheduler", help="address of a Dask scheduler (default: a LocalCluster here)")
             p.add_argument("--workers", type=int, default=None, help="LocalCluster workers (default: the cores)")
-    p = sub.add_parser("plot", help="the fronts and presets of search.json: fronts.png")
+    p = sub.add_parser("plot", help="the fronts and presets of search.json, every run's best J: fronts.png, convergence.png")
     p.add_argument("--out", default=OUT, help="the record's folder (default %s)" % OUT)
     p = sub.add_parser("mechanism", help="each balanced preset corner by corner, and one knob step from it: mechanism.json, .md")
     p.add_argument("--threads", type=int, default=os.cpu_count() or 1)
