@@ -767,6 +767,22 @@ def mechanism_markdown(m):
             else:
                 cells.append("all diverge")
         out.append("| %s `%s` (J %.4f) | %s |" % (e["label"], e["preset"], e["J"], " | ".join(cells)))
+    flights = sorted({r["flight"] for e in entries.values() for r in e["runs"]})
+    names = {}
+    for r in hc.training_runs(PROTOCOL):
+        names.setdefault(r.flight, r.name)
+    out += ["", "Per flight, the worst-corner tracking T_f (the corner that sets it) and the worst-corner effort E_f:", "",
+            "| entry | " + " | ".join("%d `%s`" % (f, names.get(f, "")) for f in flights) + " |", "|---|" + "---|" * len(flights)]
+    for name, e in entries.items():
+        cells = []
+        for f in flights:
+            fly = [r for r in e["runs"] if r["flight"] == f and r["ok"] and not r["diverged"]]
+            if not fly:
+                cells.append("all diverge")
+                continue
+            worst = max(fly, key=lambda r: r["rmse"])
+            cells.append("%.3f (%d), E %.2f" % (worst["rmse"], worst["corner"], max(r["effort"] for r in fly)))
+        out.append("| %s `%s` | %s |" % (e["label"], e["preset"], " | ".join(cells)))
     out += ["", "The presets against the soft limits of the objective (a penalty above 0.7 rad of peak tilt and above "
             "0.1 of the flight on a limit of the input box), over the runs that fly:", "",
             "| entry | largest peak tilt (rad), its run (flight, corner) | largest time on a limit, its run |", "|---|---|---|"]
