@@ -689,7 +689,8 @@ def mechanism(args):
     w = hc.balanced_weight
     out = {"protocol": 3, "budget": record["budget"], "step_z": STEP_Z, "weight": w,
            "converged": all(e["convergence"]["met"] for e in record["entries"].values()),
-           "corners": {str(c): v for c, v in sorted(corners.items())}, "entries": {}}
+           "corners": {str(c): v for c, v in sorted(corners.items())},
+           "flights": {str(r.flight): r.name for r in runs}, "entries": {}}
     for name in (n for n in ENTRIES if n in record["entries"]):
         space = Space(name)
         pname = preset_name(name, w)
@@ -768,9 +769,7 @@ def mechanism_markdown(m):
                 cells.append("all diverge")
         out.append("| %s `%s` (J %.4f) | %s |" % (e["label"], e["preset"], e["J"], " | ".join(cells)))
     flights = sorted({r["flight"] for e in entries.values() for r in e["runs"]})
-    names = {}
-    for r in hc.training_runs(PROTOCOL):
-        names.setdefault(r.flight, r.name)
+    names = {int(f): n for f, n in m["flights"].items()}
     out += ["", "Per flight, the worst-corner tracking T_f (the corner that sets it) and the worst-corner effort E_f:", "",
             "| entry | " + " | ".join("%d `%s`" % (f, names.get(f, "")) for f in flights) + " |", "|---|" + "---|" * len(flights)]
     for name, e in entries.items():
