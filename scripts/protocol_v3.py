@@ -797,7 +797,17 @@ def mechanism_markdown(m):
     out += ["", "## One knob step from each preset", "",
             "ΔJ = J(step) − J(preset) at w = %g; a step that lowers J (ΔJ < 0) is a point the search has not seen "
             "that beats the preset. `diverged` lists the (flight, corner) runs that diverge after the step; "
-            "`T_f set by` the corners that set the worst-corner tracking, flight 1 to 8 (− where all eight diverge)." % w, ""]
+            "`T_f set by` the corners that set the worst-corner tracking, flight 1 to 8 (− where all eight diverge)." % w, "",
+            "| entry | steps | refused | lower J | largest fall of J | raise J by more than 1 % |", "|---|---|---|---|---|---|"]
+    for name, e in entries.items():
+        flown = [s for s in e["steps"] if not s["refused"]]
+        lower = [s for s in flown if s["J"] < e["J"]]
+        fall = min(lower, key=lambda s: s["J"]) if lower else None
+        out.append("| %s `%s` | %d | %d | %d | %s | %d |" % (
+            e["label"], e["preset"], len(e["steps"]), len(e["steps"]) - len(flown), len(lower),
+            "%.2f %% (%s to %.4g)" % (100 * (e["J"] - fall["J"]) / e["J"], fall["knob"], fall["value"]) if fall else "none",
+            sum(1 for s in flown if s["J"] > 1.01 * e["J"])))
+    out += [""]
     for name, e in entries.items():
         out += ["### %s `%s`" % (e["label"], e["preset"]), "",
                 "| knob | value (z) | step to (z) | ΔJ | Δtracking | Δeffort | penalty (runs on a limit > 0.1, tilted > 0.7 rad) | diverged | T_f set by |",
