@@ -708,9 +708,11 @@ def mechanism(args):
                 z[i] = min(1.0, max(0.0, z0[i] + sign * STEP_Z))
                 if z[i] == z0[i]:
                     continue  # on a bound: no step that way
-                spec = spec_or_refused(space, z)
-                if spec is None:
-                    steps.append({"knob": k, "z": float(z[i]), "value": space.knobs(z)[k], "refused": True})
+                try:
+                    spec = space.spec(z)
+                except ValueError as err:  # refused at construction: the controller's message says why
+                    steps.append({"knob": k, "z": float(z[i]), "value": space.knobs(z)[k], "refused": True,
+                                  "why": str(err)})
                     continue
                 s = _core.fly_runs(runs, spec, args.threads)
                 pp = parts_line(hc.protocol_objective(runs, s, 0.0), s)
@@ -816,7 +818,7 @@ def mechanism_markdown(m):
             k = s["knob"]
             head = "%s | %.4g (%.2f) | %.4g (%.2f)" % (k, e["knobs"][k], e["z"][k], s["value"], s["z"])
             if s["refused"]:
-                out.append("| %s | refused | | | | | |" % head)
+                out.append("| %s | refused: %s | | | | | |" % (head, " ".join(s["why"].split()).replace("|", "/")))
                 continue
             div = ", ".join("(%d, %d)" % (f, c) for f, c in s["diverged_runs"]) or "none"
             tf = " ".join("−" if s["worst_corners"][f] is None else str(s["worst_corners"][f])
