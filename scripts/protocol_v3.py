@@ -219,6 +219,25 @@ def append_archive(entry, lines):
             f.write(json.dumps(line, sort_keys=True) + "\n")
 
 
+def write_record(name, record, markdown):
+    """<out>/<name>.json and the same record for a reader, <out>/<name>.md (a function of it)."""
+    with open(os.path.join(OUT, name + ".json"), "w") as f:
+        json.dump(record, f, indent=1, sort_keys=True)
+        f.write("\n")
+    with open(os.path.join(OUT, name + ".md"), "w") as f:
+        f.write(markdown(record))
+    print("wrote %s and %s.md" % (os.path.join(OUT, name + ".json"), name), flush=True)
+
+
+def read_rounds():
+    """The search's rounds (<out>/search/rounds.jsonl): evaluations, seconds, workers, budget."""
+    path = os.path.join(OUT, "search", "rounds.jsonl")
+    if not os.path.exists(path):
+        return []
+    with open(path) as f:
+        return [json.loads(x) for x in f if x.strip()]
+
+
 def parts_line(parts, scores):
     refused = any(not s.ok for s in scores)
     return {"t": parts["tracking"], "e": parts["effort"], "p": parts["penalty"], "d": parts["diverged"], "x": int(refused)}
@@ -280,6 +299,13 @@ class Evaluator:
             parts = hc.protocol_objective(self.runs, scores, 0.0)
             out.append(parts_line(parts, scores))
         return out
+
+
+def flown_parts(runs, spec, threads):
+    """A gain set flown on the training runs here (not on the cluster): its archive parts and the
+    runs' scores."""
+    scores = _core.fly_runs(runs, spec, threads)
+    return parts_line(hc.protocol_objective(runs, scores, 0.0), scores), scores
 
 
 def spec_or_refused(space, z=None, preset=None):
@@ -383,9 +409,11 @@ def convergence(rs, budget):
 
 
 def status(args):
+    missing = 0
     for e in args.entries or list(ENTRIES):
         space = Space(e)
         rs, known = replay(space, read_archive(e))
+        missing += sum(max(0, args.budget - r.evaluations) for r in rs)
         c = convergence(rs, args.budget)
         print("%s (%s): rule %s at budget %d" % (e, space.label, "met" if c["met"] else "not met", args.budget))
         for name, v in c["runs"].items():
@@ -401,6 +429,19 @@ def status(args):
                   (s["J"][0], s["J"][1], 100 * s["relative_gap"], "met" if s["met"] else "NOT met"))
         for name, p in sorted(entry_selection(e, args.budget)["presets"].items(), key=lambda x: x[1]["weight"]):
             print("  %s: J %.4f from %s; knobs on a bound: %s" % (name, p["J"], p["from"], ", ".join(p["on_bound"]) or "none"))
+    rounds = read_rounds()
+    print("compute (rounds.jsonl): %d rounds, %d evaluations, %.2f h; %d evaluations still missing at budget %d" %
+          (len(rounds), sum(r["evaluations"] for r in rounds), sum(r["seconds"] for r in rounds) / 3600.0, missing,
+           args.budget))
+    for B in sorted({r["budget"] for r in rounds}):
+        at = [r for r in rounds if r["budget"] == B]
+        two = np.array([r["seconds"] / r["evaluations"] for r in at if r["workers"] == 2])
+        line = "  rounds at budget %d: %d, %d evaluations, %.2f h" % (
+            B, len(at), sum(r["evaluations"] for r in at), sum(r["seconds"] for r in at) / 3600.0)
+        if len(two):
+            line += "; s per evaluation over its %d rounds on 2 workers: median %.3f, 10 %% %.3f, 90 %% %.3f" % (
+                len(two), np.median(two), np.percentile(two, 10), np.percentile(two, 90))
+        print(line)
 
 
 def preset_name(entry, w):
@@ -445,19 +486,11 @@ def select(args):
     record = {"protocol": 3, "budget": args.budget, "entries": {}}
     for e in args.entries or list(ENTRIES):
         record["entries"][e] = entry_selection(e, args.budget)
-    rounds = []
-    path = os.path.join(OUT, "search", "rounds.jsonl")
-    if os.path.exists(path):
-        rounds = [json.loads(x) for x in open(path) if x.strip()]
+    rounds = read_rounds()
     record["compute"] = {"rounds": len(rounds), "evaluations": sum(r["evaluations"] for r in rounds),
                          "seconds": sum(r["seconds"] for r in rounds),
                          "workers": sorted({r["workers"] for r in rounds})}
-    with open(os.path.join(OUT, "search.json"), "w") as f:
-        json.dump(record, f, indent=1, sort_keys=True)
-        f.write("\n")
-    with open(os.path.join(OUT, "search.md"), "w") as f:
-        f.write(search_markdown(record))
-    print("wrote %s and search.md" % os.path.join(OUT, "search.json"))
+    write_record("search", record, search_markdown)
 
 
 def search_markdown(record):
@@ -515,8 +548,7 @@ def verify(args):
     def fly(spec):
         if spec is None:
             return dict(REFUSED_PARTS)
-        scores = _core.fly_runs(runs, spec, args.threads)
-        return parts_line(hc.protocol_objective(runs, scores, 0.0), scores)
+        return flown_parts(runs, spec, args.threads)[0]
 
     keys = ("t", "e", "p", "d", "x")
     mismatches = []
@@ -695,8 +727,7 @@ def mechanism(args):
         space = Space(name)
         pname = preset_name(name, w)
         preset = record["entries"][name]["presets"][pname]
-        scores = _core.fly_runs(runs, preset_spec(space, preset), args.threads)
-        parts = parts_line(hc.protocol_objective(runs, scores, 0.0), scores)
+        parts, scores = flown_parts(runs, preset_spec(space, preset), args.threads)
         recorded = {"t": preset["tracking"], "e": preset["effort"], "p": preset["penalty"], "d": preset["diverged"]}
         if any(parts[k] != recorded[k] for k in recorded):
             raise SystemExit("%s %s: flown again, its parts %s differ from search.json's %s" % (name, pname, parts, recorded))
@@ -714,8 +745,7 @@ def mechanism(args):
                     steps.append({"knob": k, "z": float(z[i]), "value": space.knobs(z)[k], "refused": True,
                                   "why": str(err)})
                     continue
-                s = _core.fly_runs(runs, spec, args.threads)
-                pp = parts_line(hc.protocol_objective(runs, s, 0.0), s)
+                pp, s = flown_parts(runs, spec, args.threads)
                 steps.append({"knob": k, "z": float(z[i]), "value": space.knobs(z)[k], "refused": False,
                               "J": J_of(pp, w), "tracking": pp["t"], "effort": pp["e"], "penalty": pp["p"],
                               "diverged": pp["d"],
@@ -729,12 +759,12 @@ def mechanism(args):
             "runs": [score_line(r, s) for r, s in zip(runs, scores)],
             "worst_corners": {str(f): c for f, c in worst_corners(runs, scores).items()}, "steps": steps}
         print("%s %s: J %.4f flown again as recorded; %d knob steps" % (name, pname, J_of(parts, w), len(steps)), flush=True)
-    with open(os.path.join(OUT, "mechanism.json"), "w") as f:
-        json.dump(out, f, indent=1, sort_keys=True)
-        f.write("\n")
-    with open(os.path.join(OUT, "mechanism.md"), "w") as f:
-        f.write(mechanism_markdown(out))
-    print("wrote %s and mechanism.md" % os.path.join(OUT, "mechanism.json"))
+    write_record("mechanism", out, mechanism_markdown)
+
+
+def corners_text(worst):
+    """The corners that set T_f, flight by flight ("-" where all eight diverge)."""
+    return " ".join("−" if worst[f] is None else str(worst[f]) for f in sorted(worst, key=int))
 
 
 def mechanism_markdown(m):
@@ -821,16 +851,13 @@ def mechanism_markdown(m):
                 out.append("| %s | refused: %s | | | | | |" % (head, " ".join(s["why"].split()).replace("|", "/")))
                 continue
             div = ", ".join("(%d, %d)" % (f, c) for f, c in s["diverged_runs"]) or "none"
-            tf = " ".join("−" if s["worst_corners"][f] is None else str(s["worst_corners"][f])
-                          for f in sorted(s["worst_corners"], key=int))
+            tf = corners_text(s["worst_corners"])
             pen = "%.3f" % s["penalty"]
             if s["on_limit_runs"] or s["tilt_runs"]:
                 pen += " (%d, max %.2f; %d, max %.2f)" % (s["on_limit_runs"], s["on_limit_max"], s["tilt_runs"], s["tilt_max_rad"])
             out.append("| %s | %+.4f | %+.4f | %+.4f | %s | %s | %s |" %
                        (head, s["J"] - e["J"], s["tracking"] - e["tracking"], s["effort"] - e["effort"], pen, div, tf))
-        tf0 = " ".join("−" if e["worst_corners"][f] is None else str(e["worst_corners"][f])
-                       for f in sorted(e["worst_corners"], key=int))
-        out += ["", "The preset's own T_f set by: %s." % tf0, ""]
+        out += ["", "The preset's own T_f set by: %s." % corners_text(e["worst_corners"]), ""]
     return "\n".join(out) + "\n"
 
 

@@ -12,10 +12,13 @@
 
 namespace helicontrol::tool {
 
-/// Whether a set id ("CONTROLLER/PRESET") names a `balanced` preset, the protocol's headline.
-inline bool is_balanced_set(const std::string& id) {
-  return id.size() > 9 && id.compare(id.size() - 9, 9, "/balanced") == 0;
+/// Whether `s` is longer than `suffix` and ends with it.
+inline bool ends_with(const std::string& s, const std::string& suffix) {
+  return s.size() > suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
 }
+
+/// Whether a set id ("CONTROLLER/PRESET") names a `balanced` preset, the protocol's headline.
+inline bool is_balanced_set(const std::string& id) { return ends_with(id, "/balanced"); }
 
 /// The ids ("CONTROLLER/PRESET") of `sets` that the suite's summary compares, in their order.
 inline std::vector<std::string> compared_suite_sets(const std::vector<std::string>& sets) {
@@ -24,8 +27,8 @@ inline std::vector<std::string> compared_suite_sets(const std::vector<std::strin
     const std::size_t slash = id.find('/');
     const ControllerId k = slash == std::string::npos ? nullptr : find_controller(id.substr(0, slash));
     const Preset* preset = k ? find_preset(k, id.substr(slash + 1)) : nullptr;
-    const bool labelled_balanced = preset && preset->origin.rfind("v3, ", 0) == 0 && preset->name.size() > 9 &&
-                                   preset->name.compare(preset->name.size() - 9, 9, "-balanced") == 0;
+    const bool labelled_balanced =
+        preset && preset->origin.rfind("v3, ", 0) == 0 && ends_with(preset->name, "-balanced");
     if (is_balanced_set(id) || labelled_balanced || (preset && preset->origin == "first principles"))
       compared.push_back(id);
   }
