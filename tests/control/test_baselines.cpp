@@ -22,12 +22,14 @@
 #include "helicontrol/integrate/rk4.hpp"
 #include "helicontrol/sim/flight_log.hpp"
 #include "helicontrol/sim/scenario_presets.hpp"
+#include "support/float_adapter.hpp"
 #include "support/oracles.hpp"
 #include "support/test_support.hpp"
 
 namespace helicontrol {
 namespace {
 
+using test::FloatAdapter;
 using test::near_inf;
 using test::TestRandom;
 
@@ -596,43 +598,7 @@ TEST(BaselineFinding, GyroBiasOffsetsThePositionAsTheSteadyStateOfTheLawPredicts
   EXPECT_GT(std::abs(mean_c(1)), 3.0 * std::abs(mean_e(1)));  // DOB-CSMC's lower stiffness: larger offset
 }
 
-// ---- float --------------------------------------------------------------------------------------
-
-/// Flies a float controller on the double plant.
-template <typename C> class FloatAdapter final : public Controller<double> {
- public:
-  explicit FloatAdapter(C c) : c_(std::move(c)) {}
-  void reset(const Measurement<double>& y) noexcept override { c_.reset(cast(y)); }
-  void step(const Measurement<double>& y, const Reference<double>& r, ControlCommand<double>* out) noexcept override {
-    Reference<float> rf;
-    rf.position = r.position.cast<float>();
-    rf.velocity = r.velocity.cast<float>();
-    rf.acceleration = r.acceleration.cast<float>();
-    rf.jerk = r.jerk.cast<float>();
-    rf.snap = r.snap.cast<float>();
-    rf.yaw = static_cast<float>(r.yaw);
-    rf.yaw_rate = static_cast<float>(r.yaw_rate);
-    rf.yaw_acceleration = static_cast<float>(r.yaw_acceleration);
-    ControlCommand<float> cf;
-    c_.step(cast(y), rf, &cf);
-    out->commanded = cf.commanded.cast<double>();
-    out->saturated = cf.saturated.cast<double>();
-    out->applied = cf.applied.cast<double>();
-    out->status = cf.status;
-  }
-  const char* name() const noexcept override { return c_.name(); }
-
- private:
-  static Measurement<float> cast(const Measurement<double>& y) {
-    Measurement<float> f;
-    f.position = y.position.cast<float>();
-    f.velocity = y.velocity.cast<float>();
-    f.euler = y.euler.cast<float>();
-    f.body_rate = y.body_rate.cast<float>();
-    return f;
-  }
-  C c_;
-};
+// ---- float (the adapter: tests/support/float_adapter.hpp) ---------------------------------------
 
 TEST(BaselineFloat, BothBaselinesHoldInFloat) {
   FloatAdapter<EnmpcDobController<float>> enmpc(
@@ -1168,49 +1134,13 @@ TEST(CascadedPidClosedLoop, YawStepConvergesWithinTheSettlingTimeOfTheYawLoops) 
 
 // ---- float ---------------------------------------------------------------------------------------
 
-/// Flies the float controller in the double simulator.
-class PidFloatAdapter final : public Controller<double> {
- public:
-  explicit PidFloatAdapter(CascadedPidController<float> c) : c_(std::move(c)) {}
-  void reset(const Measurement<double>& y) noexcept override { c_.reset(cast(y)); }
-  void step(const Measurement<double>& y, const Reference<double>& r, ControlCommand<double>* out) noexcept override {
-    Reference<float> rf;
-    rf.position = r.position.cast<float>();
-    rf.velocity = r.velocity.cast<float>();
-    rf.acceleration = r.acceleration.cast<float>();
-    rf.jerk = r.jerk.cast<float>();
-    rf.snap = r.snap.cast<float>();
-    rf.yaw = static_cast<float>(r.yaw);
-    rf.yaw_rate = static_cast<float>(r.yaw_rate);
-    rf.yaw_acceleration = static_cast<float>(r.yaw_acceleration);
-    ControlCommand<float> cf;
-    c_.step(cast(y), rf, &cf);
-    out->commanded = cf.commanded.cast<double>();
-    out->saturated = cf.saturated.cast<double>();
-    out->applied = cf.applied.cast<double>();
-    out->status = cf.status;
-  }
-  const char* name() const noexcept override { return c_.name(); }
-
- private:
-  static Measurement<float> cast(const Measurement<double>& y) {
-    Measurement<float> f;
-    f.position = y.position.cast<float>();
-    f.velocity = y.velocity.cast<float>();
-    f.euler = y.euler.cast<float>();
-    f.body_rate = y.body_rate.cast<float>();
-    return f;
-  }
-  CascadedPidController<float> c_;
-};
-
 TEST(CascadedPidFloat, FloatAndDoubleBothHoldAShortHover) {
   // 15 s of the uncertain flight (no gust before 20 s): after the 5 s start both hold within the
   // start yardstick of the hover test (1.5 × the breeze's P-only offset); float rounding (1e-7
   // relative) is far below every noise in the loop, so float flies like double.
   const PidP p = PidP::first_principles();
   const double bound = 1.5 * horizontal_offset(p, 0.9);
-  PidFloatAdapter f(CascadedPidController<float>::create(CascadedPidParameters<float>::first_principles()).value_or_throw());
+  FloatAdapter<CascadedPidController<float>> f(CascadedPidController<float>::create(CascadedPidParameters<float>::first_principles()).value_or_throw());
   auto d = Pid::create(p).value_or_throw();
   const auto hold = [](std::int64_t) { return kHold; };
   const PidFlight ff = fly(f, p, uncertain_flight_config(15.0, 4, 0.5), hold, 5.0);

@@ -8,9 +8,12 @@
 #include "helicontrol/control/tuned_presets.hpp"
 #include "helicontrol/sim/paper_profile.hpp"
 #include "helicontrol/sim/scenario_presets.hpp"
+#include "support/float_adapter.hpp"
 
 namespace helicontrol {
 namespace {
+
+using test::FloatAdapter;
 
 /// sim/scenario_presets.hpp: mass +10 %, inertia +20 %, hub stiffness, 0.05 s actuator lags,
 /// breeze with light turbulence, a 2 m/s lateral gust at 20 s, nominal sensor noise and bias.
@@ -80,36 +83,8 @@ TEST(DiEnmpcClosedLoop, CircleIsTrackedWithBoundedErrorAfterTheTransient) {
 }
 
 TEST(DiEnmpcClosedLoop, FloatControllerHoldsToo) {
-  // The float instantiation flies the double plant through a small adapter.
-  class FloatAdapter final : public Controller<double> {
-   public:
-    explicit FloatAdapter(DiEnmpcController<float> c) : c_(std::move(c)) {}
-    void reset(const Measurement<double>& y) noexcept override { c_.reset(cast(y)); }
-    void step(const Measurement<double>& y, const Reference<double>& r, ControlCommand<double>* out) noexcept override {
-      Reference<float> rf;
-      rf.position = r.position.cast<float>();
-      rf.yaw = static_cast<float>(r.yaw);
-      ControlCommand<float> cf;
-      c_.step(cast(y), rf, &cf);
-      out->commanded = cf.commanded.cast<double>();
-      out->saturated = cf.saturated.cast<double>();
-      out->applied = cf.applied.cast<double>();
-      out->status = cf.status;
-    }
-    const char* name() const noexcept override { return "di-enmpc-float"; }
-
-   private:
-    static Measurement<float> cast(const Measurement<double>& y) {
-      Measurement<float> f;
-      f.position = y.position.cast<float>();
-      f.velocity = y.velocity.cast<float>();
-      f.euler = y.euler.cast<float>();
-      f.body_rate = y.body_rate.cast<float>();
-      return f;
-    }
-    DiEnmpcController<float> c_;
-  };
-  FloatAdapter adapter(DiEnmpcController<float>::create(DiEnmpcParameters<float>::paper_fixed()).value_or_throw());
+  // The float instantiation flies the double plant through tests/support/float_adapter.hpp.
+  FloatAdapter<DiEnmpcController<float>> adapter(DiEnmpcController<float>::create(DiEnmpcParameters<float>::paper_fixed()).value_or_throw());
   const auto config = uncertain_config(30, 0.5, 4);
   auto sim = Simulator<double>::create(config).value_or_throw();
   const RunResult r = sim.run(adapter, kHoldFn, sim.trim_at(kHoverHold).state);
