@@ -37,14 +37,16 @@ class ConfigError {
   static ConfigError make(const char* field, double value, const char* rule) {
     ConfigError e;
     e.failed_ = true;
-    std::snprintf(e.message_, kCapacity, "%s = %.9g: %s", field, value, rule);
+    // A message longer than kCapacity - 1 is cut there (snprintf terminates it); an encoding
+    // error leaves it empty.
+    if (std::snprintf(e.message_, kCapacity, "%s = %.9g: %s", field, value, rule) < 0) e.message_[0] = '\0';
     return e;
   }
   /// A message with free text, for rules that relate several fields.
   static ConfigError make_text(const char* text) {
     ConfigError e;
     e.failed_ = true;
-    std::snprintf(e.message_, kCapacity, "%s", text);
+    if (std::snprintf(e.message_, kCapacity, "%s", text) < 0) e.message_[0] = '\0';
     return e;
   }
 

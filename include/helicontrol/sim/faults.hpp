@@ -59,28 +59,21 @@ template <typename S> struct Fault {
   bool active(S t) const noexcept { return t >= start_s && t - start_s < duration_s; }
 
   ConfigError validate(const char* prefix) const {
-    char f[96];
+    FieldName f(prefix);
     ConfigCheck c;
-    std::snprintf(f, sizeof f, "%s.start_s", prefix);
-    c.finite(f, start_s);
-    std::snprintf(f, sizeof f, "%s.duration_s", prefix);
-    c.rule(duration_s > S(0), f, static_cast<double>(duration_s), "must be > 0 (infinity: to the end)");
+    c.finite(f("start_s"), start_s);
+    c.rule(duration_s > S(0), f("duration_s"), static_cast<double>(duration_s), "must be > 0 (infinity: to the end)");
     for (int i = 0; i < 3; ++i) {
-      std::snprintf(f, sizeof f, "%s.value[%d]", prefix, i);
-      c.finite(f, value(i));
+      c.finite(f("value[%d]", i), value(i));
     }
-    std::snprintf(f, sizeof f, "%s.actuator", prefix);
-    c.in_range(f, actuator, 0, 3);
-    std::snprintf(f, sizeof f, "%s.scale", prefix);
-    if (kind == FaultKind::kSensorNoise) c.in_range(f, scale, 1.0, 1000.0);
-    if (kind == FaultKind::kActuatorLag) c.in_range(f, scale, 0.01, 100.0);
+    c.in_range(f("actuator"), actuator, 0, 3);
+    if (kind == FaultKind::kSensorNoise) c.in_range(f("scale"), scale, 1.0, 1000.0);
+    if (kind == FaultKind::kActuatorLag) c.in_range(f("scale"), scale, 0.01, 100.0);
     if (kind == FaultKind::kSensorDelay) {
-      std::snprintf(f, sizeof f, "%s.ticks", prefix);
-      c.in_range(f, ticks, 1, kMaxFaultDelayTicks);
+      c.in_range(f("ticks"), ticks, 1, kMaxFaultDelayTicks);
     }
     if (kind == FaultKind::kThrustLoss) {
-      std::snprintf(f, sizeof f, "%s.value[0]", prefix);
-      c.in_range(f, value(0), 0.0, 1.0);
+      c.in_range(f("value[0]"), value(0), 0.0, 1.0);
     }
     return c.result();
   }

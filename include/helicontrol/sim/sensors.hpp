@@ -21,7 +21,6 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
-#include <cstdio>
 
 #include "helicontrol/core/config_error.hpp"
 #include "helicontrol/core/math.hpp"
@@ -59,22 +58,18 @@ template <typename S> struct SensorChannelParameters {
   int delay_ticks = 0;                        ///< delay, ticks, 0..kMaxSensorDelayTicks
 
   ConfigError validate(const char* prefix) const {
-    char f[96];
+    FieldName f(prefix);
     ConfigCheck c;
     for (int i = 0; i < 3; ++i) {
-      std::snprintf(f, sizeof f, "%s.noise_sigma[%d]", prefix, i);
-      c.non_negative(f, noise_sigma(i));
+      c.non_negative(f("noise_sigma[%d]", i), noise_sigma(i));
     }
     for (int i = 0; i < 3; ++i) {
-      std::snprintf(f, sizeof f, "%s.bias[%d]", prefix, i);
-      c.finite(f, bias(i));
+      c.finite(f("bias[%d]", i), bias(i));
     }
     for (int i = 0; i < 3; ++i) {
-      std::snprintf(f, sizeof f, "%s.bias_walk_sigma[%d]", prefix, i);
-      c.non_negative(f, bias_walk_sigma(i));
+      c.non_negative(f("bias_walk_sigma[%d]", i), bias_walk_sigma(i));
     }
-    std::snprintf(f, sizeof f, "%s.delay_ticks", prefix);
-    c.in_range(f, delay_ticks, 0, kMaxSensorDelayTicks);
+    c.in_range(f("delay_ticks"), delay_ticks, 0, kMaxSensorDelayTicks);
     return c.result();
   }
 };

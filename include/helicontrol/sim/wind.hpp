@@ -188,12 +188,10 @@ template <typename S> struct MeanWind {
   S from_direction_rad = S(0);  ///< direction the wind comes from, rad, clockwise from north
 
   ConfigError validate(const char* prefix = "wind") const {
-    char f[96];
+    FieldName f(prefix);
     ConfigCheck c;
-    std::snprintf(f, sizeof f, "%s.w20_mps", prefix);
-    c.non_negative(f, w20_mps);
-    std::snprintf(f, sizeof f, "%s.from_direction_rad", prefix);
-    c.finite(f, from_direction_rad);
+    c.non_negative(f("w20_mps"), w20_mps);
+    c.finite(f("from_direction_rad"), from_direction_rad);
     return c.result();
   }
 
@@ -254,16 +252,12 @@ template <typename S> struct DrydenParameters {
   bool start_stationary = true; ///< first step draws the state from its stationary law (else 0)
 
   ConfigError validate(const char* prefix = "wind") const {
-    char f[96];
+    FieldName f(prefix);
     ConfigCheck c;
-    std::snprintf(f, sizeof f, "%s.w20_mps", prefix);
-    c.non_negative(f, w20_mps);
-    std::snprintf(f, sizeof f, "%s.from_direction_rad", prefix);
-    c.finite(f, from_direction_rad);
-    std::snprintf(f, sizeof f, "%s.turbulence_scale", prefix);
-    c.non_negative(f, turbulence_scale);
-    std::snprintf(f, sizeof f, "%s.speed_floor_mps", prefix);
-    c.positive(f, speed_floor_mps);
+    c.non_negative(f("w20_mps"), w20_mps);
+    c.finite(f("from_direction_rad"), from_direction_rad);
+    c.non_negative(f("turbulence_scale"), turbulence_scale);
+    c.positive(f("speed_floor_mps"), speed_floor_mps);
     return c.result();
   }
 };
@@ -513,17 +507,13 @@ template <typename S> struct DiscreteGust {
   GustShape shape = GustShape::kPulse;
 
   ConfigError validate(const char* prefix) const {
-    char f[96];
+    FieldName f(prefix);
     ConfigCheck c;
-    std::snprintf(f, sizeof f, "%s.start_s", prefix);
-    c.finite(f, start_s);
-    std::snprintf(f, sizeof f, "%s.rise_s", prefix);
-    c.positive(f, rise_s);
-    std::snprintf(f, sizeof f, "%s.hold_s", prefix);
-    c.non_negative(f, hold_s);
+    c.finite(f("start_s"), start_s);
+    c.positive(f("rise_s"), rise_s);
+    c.non_negative(f("hold_s"), hold_s);
     for (int i = 0; i < 3; ++i) {
-      std::snprintf(f, sizeof f, "%s.amplitude_ned[%d]", prefix, i);
-      c.finite(f, amplitude_ned(i));
+      c.finite(f("amplitude_ned[%d]", i), amplitude_ned(i));
     }
     return c.result();
   }
