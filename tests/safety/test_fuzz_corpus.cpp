@@ -26,88 +26,88 @@ std::vector<std::string> corpus_files() {
   return files;
 }
 
-TEST(FuzzCorpus, EverySeedKeepsTheContract) {
+using Target = Outcome (*)(const std::uint8_t*, std::size_t);
+
+/// What a pass of a fuzz target over many inputs did.
+struct Tally {
+  int built = 0;     ///< inputs whose parameters were accepted
+  int refused = 0;   ///< inputs whose parameters were refused at construction
+  int ticks = 0;     ///< ticks flown, all inputs
+  int rejected = 0;  ///< ticks whose measurement the controller rejected
+  void add(const Outcome& o) {
+    built += o.built ? 1 : 0;
+    refused += o.built ? 0 : 1;
+    ticks += o.ticks;
+    rejected += o.rejected;
+  }
+};
+
+/// Runs the target over every file of the seed corpus; each must keep the contract.
+Tally over_corpus(Target target) {
   const std::vector<std::string> files = corpus_files();
-  ASSERT_GE(files.size(), 5u) << "the seed corpus tests/fuzz/corpus is missing";
-  int built = 0, refused = 0, rejected = 0;
+  EXPECT_GE(files.size(), 5u) << "the seed corpus tests/fuzz/corpus is missing";
+  Tally t;
   for (const std::string& f : files) {
     std::ifstream in(f, std::ios::binary);
     const std::vector<std::uint8_t> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-    const Outcome o = run_one(bytes.data(), bytes.size());
+    const Outcome o = target(bytes.data(), bytes.size());
     EXPECT_EQ(o.violation, nullptr) << f << ": " << o.violation;
-    built += o.built ? 1 : 0;
-    refused += o.built ? 0 : 1;
-    rejected += o.rejected;
+    t.add(o);
   }
-  EXPECT_GT(built, 0);
-  EXPECT_GT(refused, 0);
-  EXPECT_GT(rejected, 0);
+  return t;
+}
+
+/// Runs the target over 3 000 seeded random inputs of 0-399 bytes; half of them have their
+/// parameter edits switched off (byte 1 = 0), so that they fly long. Stops at the first violation.
+Tally over_random_inputs(Target target, std::uint64_t seed) {
+  test::TestRandom rng(seed);
+  Tally t;
+  std::vector<std::uint8_t> bytes;
+  for (int n = 0; n < 3000; ++n) {
+    bytes.resize(static_cast<std::size_t>(rng.uniform(0, 400)));
+    for (std::uint8_t& b : bytes) b = static_cast<std::uint8_t>(rng.uniform(0, 256));
+    if (n % 2 == 0 && bytes.size() > 2) bytes[1] = 0;
+    const Outcome o = target(bytes.data(), bytes.size());
+    EXPECT_EQ(o.violation, nullptr) << "input " << n << ": " << o.violation;
+    if (o.violation != nullptr) break;
+    t.add(o);
+  }
+  ::testing::Test::RecordProperty("built", t.built);
+  ::testing::Test::RecordProperty("refused", t.refused);
+  ::testing::Test::RecordProperty("ticks", t.ticks);
+  return t;
+}
+
+/// The random inputs reached every path: flights built and refused, measurements rejected, and
+/// never every tick rejected.
+void expect_every_path_reached(const Tally& t) {
+  EXPECT_GT(t.built, 1000);
+  EXPECT_GT(t.refused, 100);
+  EXPECT_GT(t.rejected, 1000);
+  EXPECT_LT(t.rejected, t.ticks);
+}
+
+TEST(FuzzCorpus, EverySeedKeepsTheContract) {
+  const Tally t = over_corpus(run_one);
+  EXPECT_GT(t.built, 0);
+  EXPECT_GT(t.refused, 0);
+  EXPECT_GT(t.rejected, 0);
 }
 
 // The cascaded PID's pass (run_one_pid) over the same seed corpus: every file also drives the PID,
 // with its edits and its flight read from the bytes after the first.
 TEST(FuzzCorpus, EverySeedKeepsTheContractForTheCascadedPid) {
-  const std::vector<std::string> files = corpus_files();
-  ASSERT_GE(files.size(), 5u) << "the seed corpus tests/fuzz/corpus is missing";
-  int built = 0, rejected = 0;
-  for (const std::string& f : files) {
-    std::ifstream in(f, std::ios::binary);
-    const std::vector<std::uint8_t> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-    const Outcome o = run_one_pid(bytes.data(), bytes.size());
-    EXPECT_EQ(o.violation, nullptr) << f << ": " << o.violation;
-    built += o.built ? 1 : 0;
-    rejected += o.rejected;
-  }
-  EXPECT_GT(built, 0);
-  EXPECT_GT(rejected, 0);
+  const Tally t = over_corpus(run_one_pid);
+  EXPECT_GT(t.built, 0);
+  EXPECT_GT(t.rejected, 0);
 }
 
 TEST(FuzzCorpus, SeededRandomInputsKeepTheContractForTheCascadedPid) {
-  test::TestRandom rng(2025);
-  int built = 0, refused = 0, ticks = 0, rejected = 0;
-  std::vector<std::uint8_t> bytes;
-  for (int n = 0; n < 3000; ++n) {
-    bytes.resize(static_cast<std::size_t>(rng.uniform(0, 400)));
-    for (std::uint8_t& b : bytes) b = static_cast<std::uint8_t>(rng.uniform(0, 256));
-    if (n % 2 == 0 && bytes.size() > 2) bytes[1] = 0;  // half without parameter edits: long flights
-    const Outcome o = run_one_pid(bytes.data(), bytes.size());
-    ASSERT_EQ(o.violation, nullptr) << "input " << n << ": " << o.violation;
-    built += o.built ? 1 : 0;
-    refused += o.built ? 0 : 1;
-    ticks += o.ticks;
-    rejected += o.rejected;
-  }
-  EXPECT_GT(built, 1000);
-  EXPECT_GT(refused, 100);
-  EXPECT_GT(rejected, 1000);
-  EXPECT_LT(rejected, ticks);
-  RecordProperty("built", built);
-  RecordProperty("refused", refused);
-  RecordProperty("ticks", ticks);
+  expect_every_path_reached(over_random_inputs(run_one_pid, 2025));
 }
 
 TEST(FuzzCorpus, SeededRandomInputsKeepTheContract) {
-  test::TestRandom rng(2024);
-  int built = 0, refused = 0, ticks = 0, rejected = 0;
-  std::vector<std::uint8_t> bytes;
-  for (int n = 0; n < 3000; ++n) {
-    bytes.resize(static_cast<std::size_t>(rng.uniform(0, 400)));
-    for (std::uint8_t& b : bytes) b = static_cast<std::uint8_t>(rng.uniform(0, 256));
-    if (n % 2 == 0 && bytes.size() > 2) bytes[1] = 0;  // half without parameter edits: long flights
-    const Outcome o = run_one(bytes.data(), bytes.size());
-    ASSERT_EQ(o.violation, nullptr) << "input " << n << ": " << o.violation;
-    built += o.built ? 1 : 0;
-    refused += o.built ? 0 : 1;
-    ticks += o.ticks;
-    rejected += o.rejected;
-  }
-  EXPECT_GT(built, 1000);
-  EXPECT_GT(refused, 100);
-  EXPECT_GT(rejected, 1000);
-  EXPECT_LT(rejected, ticks);
-  RecordProperty("built", built);
-  RecordProperty("refused", refused);
-  RecordProperty("ticks", ticks);
+  expect_every_path_reached(over_random_inputs(run_one, 2024));
 }
 
 }  // namespace
