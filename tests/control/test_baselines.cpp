@@ -601,20 +601,30 @@ TEST(BaselineFinding, GyroBiasOffsetsThePositionAsTheSteadyStateOfTheLawPredicts
 // ---- float (the adapter: tests/support/float_adapter.hpp) ---------------------------------------
 
 TEST(BaselineFloat, BothBaselinesHoldInFloat) {
-  FloatAdapter<EnmpcDobController<float>> enmpc(
-      EnmpcDobController<float>::create(EnmpcDobParameters<float>::paper()).value_or_throw());
-  FloatAdapter<DobCsmcController<float>> csmc(
-      DobCsmcController<float>::create(DobCsmcParameters<float>::paper()).value_or_throw());
+  // 15 s of the uncertain flight (seed 4, K_β 0.5), scored after 5 s, in float and in double: both
+  // scalars hold within the double hold test's max-error bounds (HoldBounds above: ENMPC 0.3 m,
+  // DOB-CSMC 0.45 m). Float rounding (1e-7 relative) is far below every noise in the loop, so a
+  // float controller that needs a wider bound than its double twin is a float defect.
   const auto pe = EnmpcDobParameters<double>::paper();
   const auto pc = DobCsmcParameters<double>::paper();
-  const HoldSummary se = fly_hold(enmpc, pe.core(), uncertain_flight_config(15.0, 4, 0.5), 5.0);
-  const HoldSummary sc = fly_hold(csmc, pc.core(), uncertain_flight_config(15.0, 4, 0.5), 5.0);
-  EXPECT_FALSE(se.run.diverged);
-  EXPECT_FALSE(sc.run.diverged);
-  EXPECT_TRUE(se.commands_in_box);
-  EXPECT_TRUE(sc.commands_in_box);
-  EXPECT_LT(se.max_position_error, 0.3) << describe(se);
-  EXPECT_LT(sc.max_position_error, 0.45) << describe(sc);
+  const auto config = uncertain_flight_config(15.0, 4, 0.5);
+  FloatAdapter<EnmpcDobController<float>> enmpc_f(
+      EnmpcDobController<float>::create(EnmpcDobParameters<float>::paper()).value_or_throw());
+  FloatAdapter<DobCsmcController<float>> csmc_f(
+      DobCsmcController<float>::create(DobCsmcParameters<float>::paper()).value_or_throw());
+  auto enmpc_d = EnmpcDobController<double>::create(pe).value_or_throw();
+  auto csmc_d = DobCsmcController<double>::create(pc).value_or_throw();
+  const HoldSummary flights[] = {fly_hold(enmpc_f, pe.core(), config, 5.0), fly_hold(enmpc_d, pe.core(), config, 5.0),
+                                 fly_hold(csmc_f, pc.core(), config, 5.0), fly_hold(csmc_d, pc.core(), config, 5.0)};
+  const char* names[] = {"enmpc_float", "enmpc_double", "dob_csmc_float", "dob_csmc_double"};
+  const double bounds[] = {0.3, 0.3, 0.45, 0.45};
+  for (int i = 0; i < 4; ++i) {
+    const HoldSummary& s = flights[i];
+    RecordProperty(names[i], describe(s));
+    EXPECT_FALSE(s.run.diverged) << names[i];
+    EXPECT_TRUE(s.commands_in_box) << names[i];
+    EXPECT_LT(s.max_position_error, bounds[i]) << names[i] << ": " << describe(s);
+  }
 }
 
 // ---- run-time trouble ---------------------------------------------------------------------------
