@@ -1,6 +1,8 @@
 // DI-ENMPC on the truth plant (method.md §5): hold and circle with model uncertainty, wind and sensor
 // noise; the paper's literal explicit-Euler DI diverging at 250 Hz; construction-time refusals.
 #include <cmath>
+#include <cstdio>
+#include <string>
 
 #include <gtest/gtest.h>
 
@@ -56,13 +58,26 @@ FlightSummary fly(const DiEnmpcParameters<double>& params, const SimulationConfi
   return s;
 }
 
+std::string describe(const FlightSummary& s) {
+  char buf[160];
+  std::snprintf(buf, sizeof buf, "max |e| %.4f m, max tilt %.4f rad, rms roll rate %.4f rad/s after the settle time",
+                s.max_position_error_after, s.max_tilt, s.rms_roll_rate);
+  return buf;
+}
+
 const Reference<double> kHoverHold = Reference<double>::hold(Vec3<double>(0, 0, -3.5));
 const auto kHoldFn = [](std::int64_t) { return kHoverHold; };
 
 TEST(DiEnmpcClosedLoop, HoldConvergesAndStaysWithinBoundsOnTheUncertainPlant) {
+  // Measured (seeds 1-3, after 10 s, recorded as properties): max |e| 0.198-0.249 m, tilt
+  // 0.097-0.108 rad. The bounds are regression limits, not the flight's quality: 0.35 m is 1.4x the
+  // worst seed (the baselines' hold tests use about 1.5x), 0.25 rad about 2.3x. They catch a lost
+  // loop (a diverging or biased inversion moves |e| by metres); a change of a few percent is the
+  // benchmark guard's to see (ctest -L benchmark).
   for (std::uint64_t seed : {1u, 2u, 3u}) {
     const FlightSummary s =
         fly(DiEnmpcParameters<double>::paper_fixed(), uncertain_config(40, 0.5, seed), kHoldFn, 10.0);
+    RecordProperty("seed_" + std::to_string(seed), describe(s));
     EXPECT_FALSE(s.run.diverged) << "seed " << seed;
     EXPECT_EQ(s.run.controller_faults, 0);
     EXPECT_LT(s.max_position_error_after, 0.35) << "seed " << seed;  // gust of 2 m/s included
@@ -72,10 +87,13 @@ TEST(DiEnmpcClosedLoop, HoldConvergesAndStaysWithinBoundsOnTheUncertainPlant) {
 }
 
 TEST(DiEnmpcClosedLoop, CircleIsTrackedWithBoundedErrorAfterTheTransient) {
+  // Measured (seed 7, after 16 s): max |e| 0.299 m, tilt 0.135 rad; bounds 0.5 m (1.7x) and 0.3 rad
+  // (2.2x), regression limits as in the hold test above.
   PaperProfile<double> profile;
   profile.circle_start = 10.0;
   const FlightSummary s =
       fly(DiEnmpcParameters<double>::paper_fixed(), uncertain_config(50, 0.5, 7), profile, 16.0);
+  RecordProperty("flight", describe(s));
   EXPECT_FALSE(s.run.diverged);
   EXPECT_LT(s.max_position_error_after, 0.5);
   EXPECT_LT(s.max_tilt, 0.3);
