@@ -72,8 +72,8 @@ TEST(DiEnmpcClosedLoop, HoldConvergesAndStaysWithinBoundsOnTheUncertainPlant) {
   // Measured (seeds 1-3, after 10 s, recorded as properties): max |e| 0.198-0.249 m, tilt
   // 0.097-0.108 rad. The bounds are regression limits, not the flight's quality: 0.35 m is 1.4x the
   // worst seed (the baselines' hold tests use about 1.5x), 0.25 rad about 2.3x. They catch a lost
-  // loop (a diverging or biased inversion moves |e| by metres); a change of a few percent is the
-  // benchmark guard's to see (ctest -L benchmark).
+  // or badly degraded loop; a change of a few percent is the benchmark guard's to see (ctest -L
+  // benchmark).
   for (std::uint64_t seed : {1u, 2u, 3u}) {
     const FlightSummary s =
         fly(DiEnmpcParameters<double>::paper_fixed(), uncertain_config(40, 0.5, seed), kHoldFn, 10.0);
